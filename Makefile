@@ -1,0 +1,38 @@
+# gelswell: the commands the README gives.
+#   make paper   set up, then reproduce the paper's figures into results/paper/
+#   make test    set up, then run the test suite (serial, then the MPI tests under mpirun -n 2)
+SHELL := /bin/bash
+PY := .venv/bin/python
+DEBS := python3-dolfinx-real python3-scipy python3-matplotlib python3-meshio python3-pytest \
+        python3-tqdm python3-venv python3-pip python3-setuptools
+MPIRUN := mpirun --allow-run-as-root --oversubscribe -n 2
+
+.PHONY: setup test test-serial test-mpi paper bench clean
+
+# Idempotent: installs Debian's packages only when something is missing, then the venv.
+setup: .venv/.stamp
+
+.venv/.stamp: pyproject.toml
+	@missing=$$(for p in $(DEBS); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages: $$missing"; \
+	  export DEBIAN_FRONTEND=noninteractive; \
+	  apt-get update -q && apt-get install -y -q $$missing; \
+	fi
+	test -x $(PY) || /usr/bin/python3 -m venv --system-site-packages .venv
+	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
+	$(PY) -c "import dolfinx, gelswell; print('gelswell', gelswell.__version__, 'with dolfinx', dolfinx.__version__)"
+	touch $@
+
+test: setup
+	$(PY) -m pytest -q tests
+	$(MPIRUN) $(PY) -m pytest -q -m mpi -p no:cacheprovider tests
+
+paper: setup
+	.venv/bin/gelswell paper --out results/paper
+
+bench: setup
+	$(PY) benchmarks/bench_fem.py
+
+clean:
+	rm -rf .venv results src/*.egg-info

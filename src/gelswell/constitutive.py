@@ -1,0 +1,239 @@
+"""The constitutive law of the gel, written once (MODEL.md sections 3-5).
+
+Dimensionless throughout: stresses and energy densities in units of ``kT/Omega``, the
+chemical potential in units of ``kT``.  Every function works on NumPy values and on UFL
+expressions alike (the backend is picked from the arguments), so the same code serves the
+FEniCSx solver, the finite-difference solver, the equilibrium root and the tests.
+
+The tensor form (``F`` a 3x3 deformation gradient) is the definition; the radial formulas
+for ``F = diag(lambda_r, lambda_t, lambda_t)`` are given for the reduced solvers and are
+checked against it in the tests.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+# ---------------------------------------------------------------- backend ----
+def _is_ufl(*xs: Any) -> bool:
+    try:
+        from ufl.core.expr import Expr
+    except ImportError:  # pragma: no cover - ufl always present with dolfinx
+        return False
+    return any(isinstance(x, Expr) for x in xs)
+
+
+class _NumpyOps:
+    ln = staticmethod(np.log)
+    det = staticmethod(np.linalg.det)
+    inv = staticmethod(np.linalg.inv)
+    tr = staticmethod(np.trace)
+
+    @staticmethod
+    def transpose(A):
+        return np.swapaxes(A, -1, -2)
+
+    @staticmethod
+    def inner(A, B):
+        return np.sum(A * B)
+
+    @staticmethod
+    def dot(A, B):
+        return A @ B
+
+    @staticmethod
+    def identity(A):
+        return np.eye(A.shape[-1])
+
+
+class _UflOps:
+    def __init__(self):
+        import ufl
+        self.ufl = ufl
+        self.ln = ufl.ln
+        self.det = ufl.det
+        self.inv = ufl.inv
+        self.tr = ufl.tr
+        self.inner = ufl.inner
+        self.dot = ufl.dot
+
+    @staticmethod
+    def transpose(A):
+        return A.T
+
+    def identity(self, A):
+        return self.ufl.Identity(A.ufl_shape[0])
+
+
+_NUMPY = _NumpyOps()
+_UFL: _UflOps | None = None
+
+
+def ops(*xs: Any):
+    """The math backend for these arguments (UFL if any is a UFL expression)."""
+    global _UFL
+    if _is_ufl(*xs):
+        if _UFL is None:
+            _UFL = _UflOps()
+        return _UFL
+    return _NUMPY
+
+
+# ------------------------------------------------------------ coefficients ----
+@dataclass(frozen=True)
+class Coefficients:
+    """Dimensionless material groups.  Values may be floats or UFL constants."""
+
+    n: Any          # N Omega
+    alpha: Any
+    chi0: Any
+    chi1: Any
+    beta: Any
+    delta: Any
+    g_m: Any = 0.0  # G_m Omega / kT
+    h_over_a: Any = 0.0
+    law: str = "none"
+
+    @classmethod
+    def from_parameters(cls, params) -> "Coefficients":
+        m = params.material
+        return cls(n=params.n, alpha=m.alpha, chi0=m.chi0, chi1=m.chi1, beta=m.beta,
+                   delta=m.delta, g_m=params.g_m, h_over_a=params.h_over_a,
+                   law=params.membrane.law)
+
+
+# ------------------------------------------------------------- mixing ----
+def chi(J, c: Coefficients):
+    """chi(J) = chi0 + chi1 phi (1 - phi) with phi = 1/J (eq. 8)."""
+    return c.chi0 + c.chi1 * (J - 1) / J**2
+
+
+def W_mix(J, c: Coefficients):
+    """Flory-Huggins mixing energy per dry volume (eq. 7 with C = (J-1)/Omega)."""
+    o = ops(J)
+    return (J - 1) * o.ln((J - 1) / J) - o.ln(J) / c.alpha + chi(J, c) * (J - 1) / J
+
+
+def mu_mix(J, c: Coefficients):
+    """Mixing part of the chemical potential, dW_mix/dJ (eq. 11); also the osmotic pressure Pi."""
+    o = ops(J)
+    return (o.ln((J - 1) / J) + (1 - 1 / c.alpha) / J + (c.chi0 - c.chi1) / J**2
+            + 4 * c.chi1 / J**3 - 3 * c.chi1 / J**4)
+
+
+def dmu_mix_dJ(J, c: Coefficients):
+    """d mu_mix / dJ."""
+    return (1 / (J - 1) - 1 / J - (1 - 1 / c.alpha) / J**2 - 2 * (c.chi0 - c.chi1) / J**3
+            - 12 * c.chi1 / J**4 + 12 * c.chi1 / J**5)
+
+
+# ---------------------------------------------------- tensor form (any geometry) ----
+def W_hat(F, mu, c: Coefficients):
+    """Legendre-transformed energy W^(F, mu) = n/2 (I1 - 3 - 2 ln J) + W_mix(J) - mu (J - 1)."""
+    o = ops(F, mu)
+    J = o.det(F)
+    I1 = o.inner(F, F)
+    return c.n / 2 * (I1 - 3 - 2 * o.ln(J)) + W_mix(J, c) - mu * (J - 1)
+
+
+def pore_pressure(J, mu, c: Coefficients):
+    """p = mu - mu_mix(J) (in kT/Omega)."""
+    return mu - mu_mix(J, c)
+
+
+def nominal_stress(F, mu, c: Coefficients):
+    """s = dW^/dF = n (F - F^-T) - p J F^-T."""
+    o = ops(F, mu)
+    J = o.det(F)
+    FinvT = o.transpose(o.inv(F))
+    return c.n * (F - FinvT) - pore_pressure(J, mu, c) * J * FinvT
+
+
+def effective_stress(F, c: Coefficients):
+    """Elastic (effective) true stress sigma' = n (F F^T - I) / J."""
+    o = ops(F)
+    J = o.det(F)
+    return c.n * (o.dot(F, o.transpose(F)) - o.identity(F)) / J
+
+
+def true_stress(F, mu, c: Coefficients):
+    """Total true stress sigma = sigma' - p I."""
+    o = ops(F, mu)
+    J = o.det(F)
+    return effective_stress(F, c) - pore_pressure(J, mu, c) * o.identity(F)
+
+
+def permeability(J, c: Coefficients):
+    """D(J)/D0 = (J - 1 + delta) J^(beta - 1) (eq. 15 with the section 2.8 start-up shift)."""
+    return (J - 1 + c.delta) * J ** (c.beta - 1)
+
+
+def permeability_unshifted(J, c: Coefficients):
+    """D(J)/D0 = (J - 1)/J J^beta (eq. 15 as the paper quotes it)."""
+    return (J - 1) / J * J ** c.beta
+
+
+def mobility(F, c: Coefficients):
+    """Mobility tensor M = (D(J)/D0) (J - 1) C^-1, C = F^T F (reference-configuration Darcy, eq. 14)."""
+    o = ops(F)
+    J = o.det(F)
+    Cinv = o.inv(o.dot(o.transpose(F), F))
+    return permeability(J, c) * (J - 1) * Cinv
+
+
+# ------------------------------------------------------ radial formulas ----
+def radial_nominal_stresses(lam_r, lam_t, mu, c: Coefficients):
+    """(s_r, s_t) for F = diag(lam_r, lam_t, lam_t) (MODEL.md section 3)."""
+    J = lam_r * lam_t**2
+    p = pore_pressure(J, mu, c)
+    s_r = c.n * (lam_r - 1 / lam_r) - p * lam_t**2
+    s_t = c.n * (lam_t - 1 / lam_t) - p * lam_r * lam_t
+    return s_r, s_t
+
+
+def radial_effective_stresses(lam_r, lam_t, c: Coefficients):
+    """(sigma'_r, sigma'_t) = n (lambda_i^2 - 1)/J."""
+    J = lam_r * lam_t**2
+    return c.n * (lam_r**2 - 1) / J, c.n * (lam_t**2 - 1) / J
+
+
+def radial_mobility(lam_r, lam_t, c: Coefficients):
+    """m = (D(J)/D0) (J - 1) lambda_t^4 / J^2 (= M_rr)."""
+    J = lam_r * lam_t**2
+    return permeability(J, c) * (J - 1) * lam_t**4 / J**2
+
+
+# ------------------------------------------------------------ membrane ----
+def membrane_pressure(lam, c: Coefficients):
+    """True pressure P_m(lambda) that the membrane exerts on the gel (MODEL.md section 5).
+
+    ``paper`` (eq. 21): 2 G_m (h/a) (lambda^2 - lambda^-4);
+    ``thin-shell``: 2 G_m (h/a) (lambda^-1 - lambda^-7); ``none``: 0.
+    """
+    if c.law == "none":
+        return 0.0 * lam
+    if c.law == "paper":
+        return 2 * c.g_m * c.h_over_a * (lam**2 - lam**-4)
+    if c.law == "thin-shell":
+        return 2 * c.g_m * c.h_over_a * (lam**-1 - lam**-7)
+    raise ValueError(f"unknown membrane law {c.law!r}")
+
+
+def membrane_pressure_dlam(lam, c: Coefficients):
+    """d P_m / d lambda."""
+    if c.law == "none":
+        return 0.0 * lam
+    if c.law == "paper":
+        return 2 * c.g_m * c.h_over_a * (2 * lam + 4 * lam**-5)
+    if c.law == "thin-shell":
+        return 2 * c.g_m * c.h_over_a * (-lam**-2 + 7 * lam**-8)
+    raise ValueError(f"unknown membrane law {c.law!r}")
+
+
+def initial_chemical_potential(J0, c: Coefficients):
+    """Stress-free uniform state J0: mu0 = mu_mix(J0) + n (lambda0^2 - 1)/J0 (MODEL.md section 4)."""
+    lam0 = J0 ** (1.0 / 3.0)
+    return mu_mix(J0, c) + c.n * (lam0**2 - 1) / J0

@@ -1,0 +1,375 @@
+"""Parameters of a swelling run: SI units, validated on construction.
+
+Four sections, each a frozen dataclass: :class:`Material`, :class:`Geometry`,
+:class:`Membrane`, :class:`Numerics`, gathered in :class:`Parameters`.  Keys are
+``section.name`` with the names of MODEL.md section 2 (``material.chi0``,
+``membrane.G_m``, ...), the same in TOML tables and in ``--set KEY=VALUE``.
+
+Every value that could make a run meaningless is rejected with one sentence naming the
+key, the value and what is allowed (:class:`ParameterError`, a ``ValueError``).
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Mapping
+
+#: Boltzmann constant, J/K (exact, SI 2019).
+K_B = 1.380649e-23
+
+MEMBRANE_LAWS = ("none", "paper", "thin-shell")
+TIME_SCALES = ("paper", "physical")
+
+
+class ParameterError(ValueError):
+    """A parameter value, key or file that cannot be used; the message is one sentence."""
+
+
+def _positive(key: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ParameterError(f"{key} = {value!r} is not allowed: it must be a positive number.")
+
+
+def _non_negative(key: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+        raise ParameterError(f"{key} = {value!r} is not allowed: it must be zero or positive.")
+
+
+def _finite(key: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value)):
+        raise ParameterError(f"{key} = {value!r} is not allowed: it must be a finite number.")
+
+
+@dataclass(frozen=True)
+class Material:
+    """The gel (MODEL.md section 2).  SI units."""
+
+    T: float = 298.0            # temperature, K
+    Omega: float = 2.99e-29     # volume of a water molecule, m^3
+    N: float = 1.843e25         # chains per dry volume, m^-3 (G = N k T / J^(1/3), G = 23.89 kPa at J = 32)
+    alpha: float = 300.0        # polymer / solvent molecular volume ratio
+    chi0: float = 0.49          # chi = chi0 + chi1 phi (1 - phi)
+    chi1: float = 0.04
+    beta: float = 1.5           # permeability exponent, eq. 15
+    D0: float = 5.76e-11        # permeability parameter, m^2/s
+    J0: float = 1.02            # initial swelling ratio (not perfectly dry)
+    delta: float = 0.1          # start-up shift of the permeability, paper section 2.8
+
+    def __post_init__(self) -> None:
+        for name in ("T", "Omega", "N", "alpha", "D0"):
+            _positive(f"material.{name}", getattr(self, name))
+        for name in ("chi0", "chi1"):
+            _finite(f"material.{name}", getattr(self, name))
+        for name in ("beta", "delta"):
+            _non_negative(f"material.{name}", getattr(self, name))
+        _finite("material.J0", self.J0)
+        if self.J0 <= 1.0:
+            raise ParameterError(
+                f"material.J0 = {self.J0!r} is not allowed: the initial swelling ratio must be "
+                "greater than 1 (J = 1 is the perfectly dry state, where the model is singular).")
+
+    @property
+    def kT(self) -> float:
+        """Thermal energy k_B T, J."""
+        return K_B * self.T
+
+    @property
+    def stress_unit(self) -> float:
+        """kT / Omega, Pa: the unit of every dimensionless stress in the solvers."""
+        return self.kT / self.Omega
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The dry sphere."""
+
+    a: float = 2.0e-3           # dry radius, m
+    shape: str = "sphere"
+
+    def __post_init__(self) -> None:
+        _positive("geometry.a", self.a)
+        if self.shape != "sphere":
+            raise ParameterError(
+                f"geometry.shape = {self.shape!r} is not allowed: only 'sphere' is implemented.")
+
+
+@dataclass(frozen=True)
+class Membrane:
+    """The semi-permeable membrane; ``law = "none"`` is free swelling (MODEL.md section 5)."""
+
+    law: str = "none"           # "none" (free), "paper" (eq. 21) or "thin-shell"
+    G_m: float = 2.24e6         # membrane shear modulus, Pa
+    h: float = 250e-6           # membrane thickness, m
+
+    def __post_init__(self) -> None:
+        if self.law not in MEMBRANE_LAWS:
+            raise ParameterError(
+                f"membrane.law = {self.law!r} is not allowed: choose one of "
+                + ", ".join(repr(x) for x in MEMBRANE_LAWS) + ".")
+        _positive("membrane.G_m", self.G_m)
+        _positive("membrane.h", self.h)
+
+    @property
+    def present(self) -> bool:
+        return self.law != "none"
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Discretisation and solver settings (dimensionless time ``tau = D0 t / a^2``)."""
+
+    n_elements: int = 120        # cells of the radial mesh
+    grading: float = 2.0         # mesh grading exponent toward the surface (1 = uniform)
+    degree_u: int = 2            # displacement degree
+    degree_mu: int = 1           # chemical-potential degree
+    quadrature_degree: int = 6   # set by hand: UFL's estimate for ln/powers is far too high
+    theta: float = 0.5           # theta-method on the flux term (0.5 = Crank-Nicolson)
+    n_steps: int = 240           # time steps to the end time (cut-backs add more)
+    first_step: float = 1e-8     # first time step, in tau units
+    n_startup: int = 4           # backward-Euler steps at the start (Rannacher start-up)
+    n_profiles: int = 12         # radial profiles stored at log-spaced times
+    max_cutbacks: int = 8        # step halvings allowed for one step before the run stops
+    snes_rtol: float = 1e-10
+    snes_atol: float = 1e-12
+    snes_max_it: int = 30
+    time_scale: str = "paper"    # "paper": t = tau a^2 / D(J_inf); "physical": t = tau a^2 / D0
+
+    def __post_init__(self) -> None:
+        for name in ("n_elements", "degree_u", "degree_mu", "quadrature_degree", "n_steps",
+                     "snes_max_it", "n_profiles"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+                raise ParameterError(
+                    f"numerics.{name} = {v!r} is not allowed: it must be a positive integer.")
+        for name in ("n_startup", "max_cutbacks"):
+            v = getattr(self, name)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v >= 0):
+                raise ParameterError(
+                    f"numerics.{name} = {v!r} is not allowed: it must be a non-negative integer.")
+        for name in ("grading", "first_step", "snes_rtol", "snes_atol"):
+            _positive(f"numerics.{name}", getattr(self, name))
+        _finite("numerics.theta", self.theta)
+        if not 0.5 <= self.theta <= 1.0:
+            raise ParameterError(
+                f"numerics.theta = {self.theta!r} is not allowed: it must lie in [0.5, 1] "
+                "(0.5 Crank-Nicolson, 1 backward Euler).")
+        if self.time_scale not in TIME_SCALES:
+            raise ParameterError(
+                f"numerics.time_scale = {self.time_scale!r} is not allowed: choose 'paper' or "
+                "'physical'.")
+
+
+SECTIONS = {"material": Material, "geometry": Geometry, "membrane": Membrane, "numerics": Numerics}
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """Everything a run needs.  Build with :func:`preset`, :func:`load` or directly."""
+
+    material: Material = field(default_factory=Material)
+    geometry: Geometry = field(default_factory=Geometry)
+    membrane: Membrane = field(default_factory=Membrane)
+    numerics: Numerics = field(default_factory=Numerics)
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        if self.membrane.present and self.membrane.h >= self.geometry.a:
+            raise ParameterError(
+                f"membrane.h = {self.membrane.h!r} is not allowed: the membrane must be thinner "
+                f"than the dry radius geometry.a = {self.geometry.a!r}.")
+
+    # ---- dimensionless groups (MODEL.md section 2) ----
+    @property
+    def n(self) -> float:
+        """N Omega: the network modulus in units of kT/Omega."""
+        return self.material.N * self.material.Omega
+
+    @property
+    def g_m(self) -> float:
+        """G_m Omega / kT (0 for free swelling)."""
+        if not self.membrane.present:
+            return 0.0
+        return self.membrane.G_m * self.material.Omega / self.material.kT
+
+    @property
+    def h_over_a(self) -> float:
+        return self.membrane.h / self.geometry.a
+
+    def to_dict(self) -> dict[str, Any]:
+        """Flat ``{"section.name": value}`` plus ``"name"``."""
+        out: dict[str, Any] = {"name": self.name}
+        for sec in SECTIONS:
+            obj = getattr(self, sec)
+            for f in fields(obj):
+                out[f"{sec}.{f.name}"] = getattr(obj, f.name)
+        return out
+
+    def to_toml(self) -> str:
+        """TOML text that :func:`load` reads back to the same parameters."""
+        lines = [f'# gelswell parameters ("{self.name}")', ""]
+        for sec in SECTIONS:
+            lines.append(f"[{sec}]")
+            obj = getattr(self, sec)
+            for f in fields(obj):
+                v = getattr(obj, f.name)
+                lines.append(f"{f.name} = " + (f'"{v}"' if isinstance(v, str) else repr(v)))
+            lines.append("")
+        return "\n".join(lines)
+
+    def with_values(self, values: Mapping[str, Any], *, name: str | None = None) -> "Parameters":
+        """A copy with ``{"section.name": value}`` overrides (values may be strings)."""
+        return _apply(self, values, name=name)
+
+    def key(self) -> str:
+        """Stable text of the full parameter set (for caches)."""
+        d = self.to_dict()
+        d.pop("name")
+        return repr(sorted(d.items()))
+
+
+def _field_types(cls) -> dict[str, type]:
+    defaults = cls()
+    return {f.name: type(getattr(defaults, f.name)) for f in fields(cls)}
+
+
+def _convert(key: str, raw: Any, typ: type) -> Any:
+    """Turn a TOML value or a ``--set`` string into the field's type, with a clear error."""
+    if typ is str:
+        if not isinstance(raw, str):
+            raise ParameterError(f"{key} = {raw!r} is not allowed: it must be a text value.")
+        return raw
+    if isinstance(raw, bool):
+        raise ParameterError(f"{key} = {raw!r} is not allowed: it must be a number.")
+    if isinstance(raw, str):
+        text = raw.strip()
+        try:
+            value = float(text)
+        except ValueError:
+            raise ParameterError(
+                f"{key} = {raw!r} is not allowed: it must be a number.") from None
+    elif isinstance(raw, (int, float)):
+        value = float(raw)
+    else:
+        raise ParameterError(f"{key} = {raw!r} is not allowed: it must be a number.")
+    if typ is int:
+        if not value.is_integer():
+            raise ParameterError(f"{key} = {raw!r} is not allowed: it must be an integer.")
+        return int(value)
+    return value
+
+
+def split_key(key: str) -> tuple[str, str]:
+    """``"material.chi0"`` -> ``("material", "chi0")``, or a ParameterError naming the key."""
+    sec, _, name = key.partition(".")
+    if sec not in SECTIONS or not name:
+        raise ParameterError(
+            f"unknown parameter key {key!r}: keys are section.name with the sections "
+            + ", ".join(SECTIONS) + ".")
+    if name not in _field_types(SECTIONS[sec]):
+        raise ParameterError(
+            f"unknown parameter key {key!r}: section {sec!r} has "
+            + ", ".join(_field_types(SECTIONS[sec])) + ".")
+    return sec, name
+
+
+def _apply(base: Parameters, values: Mapping[str, Any], *, name: str | None = None) -> Parameters:
+    per_section: dict[str, dict[str, Any]] = {s: {} for s in SECTIONS}
+    for key, raw in values.items():
+        sec, fname = split_key(key)
+        per_section[sec][fname] = _convert(key, raw, _field_types(SECTIONS[sec])[fname])
+    mem = per_section["membrane"]
+    law = mem.get("law", base.membrane.law)
+    if law == "none" and ({"G_m", "h"} & mem.keys()):
+        given = ", ".join(f"membrane.{k}" for k in sorted({"G_m", "h"} & mem.keys()))
+        raise ParameterError(
+            f"{given} was set but membrane.law is 'none' (free swelling), so it would be "
+            "ignored: also set membrane.law=paper or membrane.law=thin-shell.")
+    kwargs = {s: replace(getattr(base, s), **per_section[s]) for s in SECTIONS}
+    return Parameters(**kwargs, name=name or base.name)
+
+
+# ---- presets (MODEL.md section 2; Fig. 8 constant-chi variant) ----
+_CONSTANT_CHI = {"material.chi1": 0.0, "material.alpha": 220.0}
+_PRESETS: dict[str, dict[str, Any]] = {
+    "free": {"membrane.law": "none"},
+    "membrane-1.14MPa": {"membrane.law": "paper", "membrane.G_m": 1.14e6},
+    "membrane-2.24MPa": {"membrane.law": "paper", "membrane.G_m": 2.24e6},
+}
+for _name in list(_PRESETS):
+    _PRESETS[f"{_name}-constant-chi"] = {**_PRESETS[_name], **_CONSTANT_CHI}
+PRESETS: tuple[str, ...] = tuple(_PRESETS)
+#: The paper's three cases, in the order of its figures.
+PAPER_CASES: tuple[str, ...] = ("free", "membrane-1.14MPa", "membrane-2.24MPa")
+
+
+def preset(name: str) -> Parameters:
+    """One of :data:`PRESETS`."""
+    if name not in _PRESETS:
+        raise ParameterError(
+            f"unknown preset {name!r}: choose one of " + ", ".join(PRESETS) + ".")
+    return _apply(Parameters(), _PRESETS[name], name=name)
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Flat ``{"section.name": value}`` from a TOML file with tables per section."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParameterError(f"config file {str(path)!r} does not exist.") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"config file {str(path)!r} is not valid TOML ({exc}).") from None
+    flat: dict[str, Any] = {}
+    for sec, table in data.items():
+        if sec == "name" and isinstance(table, str):
+            continue
+        if sec not in SECTIONS:
+            raise ParameterError(
+                f"unknown section [{sec}] in {str(path)!r}: the sections are "
+                + ", ".join(SECTIONS) + ".")
+        if not isinstance(table, dict):
+            raise ParameterError(f"[{sec}] in {str(path)!r} must be a table of name = value.")
+        for k, v in table.items():
+            flat[f"{sec}.{k}"] = v
+    return flat
+
+
+def parse_set(items: list[str] | None) -> dict[str, str]:
+    """``["material.chi0=0.5", ...]`` -> ``{"material.chi0": "0.5"}``."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise ParameterError(f"--set {item!r} is not allowed: write it as KEY=VALUE.")
+        split_key(key.strip())
+        out[key.strip()] = value.strip()
+    return out
+
+
+def load(preset_name: str | None = "free", config: str | Path | None = None,
+         overrides: Mapping[str, Any] | None = None) -> Parameters:
+    """Preset, then the config file, then single overrides, in this order."""
+    base = preset(preset_name) if preset_name else Parameters()
+    values: dict[str, Any] = {}
+    name = base.name
+    if config is not None:
+        values.update(read_toml(config))
+        name = Path(config).stem if not preset_name else f"{base.name}+{Path(config).stem}"
+    values.update(overrides or {})
+    # Apply the file and the overrides together so that the membrane check sees both.
+    return _apply(base, values, name=name)
+
+
+def default_t_end_hours(params: Parameters) -> float:
+    """The paper's window: 20 h (MODEL.md section 9)."""
+    return 20.0
+
+
+__all__ = [
+    "K_B", "Material", "Geometry", "Membrane", "Numerics", "Parameters", "ParameterError",
+    "PRESETS", "PAPER_CASES", "preset", "load", "read_toml", "parse_set", "split_key",
+    "MEMBRANE_LAWS", "TIME_SCALES",
+]
