@@ -12,6 +12,7 @@ checked against it in the tests.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from typing import Any
 
 import numpy as np
@@ -96,6 +97,10 @@ class Coefficients:
     g_m: Any = 0.0  # G_m Omega / kT
     h_over_a: Any = 0.0
     law: str = "none"
+    #: if > 0, ln(x) for x < log_floor is continued by its quadratic Taylor polynomial at
+    #: log_floor (UFL only).  Solvers use it so that a Newton iterate with J <= 1 gives a
+    #: finite residual; converged states stay far above it (J >= J0), where it is exact.
+    log_floor: float = 0.0
 
     @classmethod
     def from_parameters(cls, params) -> "Coefficients":
@@ -117,10 +122,22 @@ def W_mix(J, c: Coefficients):
     return (J - 1) * o.ln((J - 1) / J) - o.ln(J) / c.alpha + chi(J, c) * (J - 1) / J
 
 
+def _ln_guarded(x, floor):
+    """ln(x), continued below ``floor`` (> 0) by its quadratic Taylor polynomial (UFL)."""
+    import ufl
+    y = (x - floor) / floor
+    return ufl.conditional(ufl.gt(x, floor), ufl.ln(ufl.max_value(x, floor)),
+                           math.log(floor) + y - y**2 / 2)
+
+
 def mu_mix(J, c: Coefficients):
     """Mixing part of the chemical potential, dW_mix/dJ (eq. 11); also the osmotic pressure Pi."""
     o = ops(J)
-    return (o.ln((J - 1) / J) + (1 - 1 / c.alpha) / J + (c.chi0 - c.chi1) / J**2
+    if c.log_floor > 0 and o is not _NUMPY:
+        log_term = _ln_guarded(J - 1, c.log_floor) - o.ln(J)
+    else:
+        log_term = o.ln((J - 1) / J)
+    return (log_term + (1 - 1 / c.alpha) / J + (c.chi0 - c.chi1) / J**2
             + 4 * c.chi1 / J**3 - 3 * c.chi1 / J**4)
 
 

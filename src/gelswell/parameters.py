@@ -131,6 +131,7 @@ class Numerics:
     n_startup: int = 4           # backward-Euler steps at the start (Rannacher start-up)
     n_profiles: int = 12         # radial profiles stored at log-spaced times
     max_cutbacks: int = 8        # step halvings allowed for one step before the run stops
+    log_floor: float = 1e-4      # FEM: ln(J - 1) continued below this value in Newton iterates
     snes_rtol: float = 1e-10
     snes_atol: float = 1e-12
     snes_max_it: int = 30
@@ -148,7 +149,7 @@ class Numerics:
             if not (isinstance(v, int) and not isinstance(v, bool) and v >= 0):
                 raise ParameterError(
                     f"numerics.{name} = {v!r} is not allowed: it must be a non-negative integer.")
-        for name in ("grading", "first_step", "snes_rtol", "snes_atol"):
+        for name in ("grading", "first_step", "snes_rtol", "snes_atol", "log_floor"):
             _positive(f"numerics.{name}", getattr(self, name))
         _finite("numerics.theta", self.theta)
         if not 0.5 <= self.theta <= 1.0:

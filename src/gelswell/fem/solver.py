@@ -1,0 +1,356 @@
+"""SNES set-up, time loop and step control of the FEniCSx solver.
+
+Each time step is one PETSc SNES solve (Newton with line search, direct LU by MUMPS) with
+its Jacobian from UFL.  Options live under the prefix ``gelswell_``, so
+``-gelswell_snes_monitor`` (command line, or ``PETSC_OPTIONS``) and friends work.
+
+Time stepping (MODEL.md section 8): theta-method on the flux, theta = 1/2 by default,
+``numerics.n_startup`` backward-Euler steps first (Rannacher start-up), geometrically growing
+steps (:mod:`gelswell.timegrid`).  A step whose SNES fails is retried with half the step;
+after ``numerics.max_cutbacks`` halvings the run stops with :class:`SolverFailure`, whose
+message says at which time, and the partial result is saved.
+"""
+from __future__ import annotations
+
+import time as _time
+from pathlib import Path
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+from petsc4py import PETSc
+
+
+from .. import constitutive as cl
+from .. import equilibrium
+from ..parameters import Parameters
+from ..results import SwellingResult
+from ..timegrid import time_grid
+from . import compat
+from .problem import CENTRE, SURFACE, build
+
+OPTIONS_PREFIX = "gelswell_"
+DEFAULT_PETSC_OPTIONS = {
+    "snes_type": "newtonls",
+    # Full Newton steps: near the swelling front the first iterate may raise the residual a
+    # lot before converging quadratically; a norm-decrease line search rejects those steps.
+    "snes_linesearch_type": "basic",
+    "snes_divergence_tolerance": -1,
+    "ksp_type": "preonly",
+    "pc_type": "lu",
+    "pc_factor_mat_solver_type": "mumps",
+}
+
+
+class SolverFailure(RuntimeError):
+    """A run that could not continue; ``result`` holds what was computed."""
+
+    def __init__(self, message: str, result: SwellingResult | None = None):
+        super().__init__(message)
+        self.result = result
+
+
+def graded_mesh(comm, n_cells: int, grading: float):
+    """Mesh of [0, 1], cells shrinking toward rho = 1: x -> 1 - (1 - x)^grading."""
+    msh = compat.interval_mesh(comm, n_cells)
+    x = msh.geometry.x
+    x[:, 0] = 1.0 - (1.0 - x[:, 0]) ** grading
+    return msh
+
+
+class SNESProblem:
+    """Residual and Jacobian callbacks for PETSc SNES (dolfinx demo pattern)."""
+
+    def __init__(self, F, J, w, bcs, jit_options=None):
+        self.L = compat.form(F, jit_options)
+        self.a = compat.form(J, jit_options)
+        self.w = w
+        self.bcs = bcs
+
+    def F(self, snes, x, b):
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        x.copy(compat.petsc_vec(self.w))
+        compat.petsc_vec(self.w).ghostUpdate(addv=PETSc.InsertMode.INSERT,
+                                             mode=PETSc.ScatterMode.FORWARD)
+        with b.localForm() as b_local:
+            b_local.set(0.0)
+        fem.petsc.assemble_vector(b, self.L)
+        fem.petsc.apply_lifting(b, [self.a], [self.bcs], [x], -1.0)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem.petsc.set_bc(b, self.bcs, x, -1.0)
+
+    def J(self, snes, x, A, P):
+        A.zeroEntries()
+        fem.petsc.assemble_matrix(A, self.a, bcs=self.bcs)
+        A.assemble()
+
+
+def _set_default_options(prefix: str, defaults: dict, overrides: dict | None) -> None:
+    opts = PETSc.Options()
+    for k, v in defaults.items():
+        if not opts.hasName(prefix + k):
+            opts[prefix + k] = v
+    for k, v in (overrides or {}).items():
+        opts[prefix + k] = v
+
+
+class _Post:
+    """Surface scalars and radial profiles, compiled once."""
+
+    def __init__(self, prob, params: Parameters, comm):
+        self.comm = comm
+        self.params = params
+        geom, c = prob.geom, prob.c
+        u, mu = ufl.split(prob.w)
+        u_n, mu_n = ufl.split(prob.w_n)
+        ds = prob.ds(SURFACE)
+        lr, lt = geom.stretches(u)
+        J = lr * lt**2
+        self.f_u = compat.form(u * ds)
+        self.f_J = compat.form(J * ds)
+        # pointwise surface inflow rate 3 m dmu/drho at rho = 1 (new and old time level)
+        self.f_flux = compat.form(3 * cl.radial_mobility(lr, lt, c) * mu.dx(0) * ds)
+        lr_n, lt_n = geom.stretches(u_n)
+        self.f_flux_n = compat.form(3 * cl.radial_mobility(lr_n, lt_n, c) * mu_n.dx(0) * ds)
+        # variationally consistent inflow over a step: the solvent residual tested with the
+        # surface basis function of mu (MODEL.md section 4; zero interior residuals make it exact)
+        self.phi_b = fem.Function(prob.W)
+        dofs = _surface_mu_dofs(prob.W)
+        self.phi_b.x.array[dofs] = 1.0
+        self.f_step_inflow = compat.form(ufl.action(prob.residual_solvent, self.phi_b))
+        # profiles interpolated into P1
+        self.V1 = compat.scalar_space(prob.W.mesh, 1)
+        n = c.n
+        se_r, se_t = cl.radial_effective_stresses(lr, lt, c)
+        p = cl.pore_pressure(J, mu, c)
+        unit = params.material.stress_unit
+        exprs = {
+            "stretch_t": lt, "stretch_r": lr, "J": J, "fluid_fraction": 1 - 1 / J,
+            "mu_normalised": mu / n, "sigma_eff_r_Pa": se_r * unit, "sigma_eff_t_Pa": se_t * unit,
+            "pore_pressure_Pa": p * unit, "osmotic_normalised": cl.mu_mix(J, c) / n,
+            "sigma_r_Pa": (se_r - p) * unit, "sigma_t_Pa": (se_t - p) * unit,
+        }
+        self.funcs = {}
+        self.exprs = {}
+        for name, e in exprs.items():
+            f = fem.Function(self.V1)
+            f.name = name
+            self.funcs[name] = f
+            self.exprs[name] = compat.expression(e, self.V1)
+        n_owned = self.V1.dofmap.index_map.size_local
+        self.x_owned = self.V1.tabulate_dof_coordinates()[:n_owned, 0].copy()
+        self.n_owned = n_owned
+        xs = comm.gather(self.x_owned, root=0)
+        self.order = np.argsort(np.concatenate(xs)) if comm.rank == 0 else None
+        self.rho = np.concatenate(xs)[self.order] if comm.rank == 0 else None
+
+    def scalar(self, f):
+        return compat.assemble_scalar(self.comm, f)
+
+    def surface(self):
+        return self.scalar(self.f_u), self.scalar(self.f_J)
+
+    def profiles(self):
+        out = {}
+        for name, f in self.funcs.items():
+            f.interpolate(self.exprs[name])
+            vals = self.comm.gather(f.x.array[: self.n_owned].copy(), root=0)
+            if self.comm.rank == 0:
+                out[name] = np.concatenate(vals)[self.order]
+        return out
+
+
+def _surface_mu_dofs(W):
+    msh = W.mesh
+    fdim = msh.topology.dim - 1
+    from dolfinx import mesh as dmesh
+    facets = dmesh.locate_entities_boundary(msh, fdim, lambda x: np.isclose(x[0], 1.0))
+    return fem.locate_dofs_topological(W.sub(1), fdim, facets)
+
+
+def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
+          out_dir: str | Path | None = None, progress: bool = False, comm=None,
+          petsc_options: dict | None = None, xdmf: bool = True,
+          profile_tau: np.ndarray | None = None) -> SwellingResult:
+    """Run the mixed (u, mu) FEM solver from tau = 0 to ``tau_end`` (D0 a^-2 units)."""
+    comm = comm or MPI.COMM_WORLD
+    root = comm.rank == 0
+    num = params.numerics
+    wall0 = _time.perf_counter()
+
+    msh = graded_mesh(comm, num.n_elements, num.grading)
+    tags, fdim = compat.vertex_tags(msh, {SURFACE: 1.0, CENTRE: 0.0})
+    prob = build(msh, params, tags)
+    W, w, w_n = prob.W, prob.w, prob.w_n
+
+    # boundary conditions: u(0) = 0, mu(1) = 0
+    bcs = [compat.zero_bc(W, 0, compat.sub_dofs(W, 0, fdim, tags.find(CENTRE))),
+           compat.zero_bc(W, 1, compat.sub_dofs(W, 1, fdim, tags.find(SURFACE)))]
+
+    # initial state: uniform J0, stress-free (MODEL.md section 4)
+    c_num = cl.Coefficients.from_parameters(params)
+    J0 = params.material.J0
+    lam0 = J0 ** (1.0 / 3.0)
+    mu0 = float(cl.initial_chemical_potential(J0, c_num))
+    w_n.sub(0).interpolate(lambda x: (lam0 - 1.0) * x[0])
+    w_n.sub(1).interpolate(lambda x: np.full(x.shape[1], mu0))
+    w_n.x.scatter_forward()
+    w.x.array[:] = w_n.x.array
+
+    problem = SNESProblem(prob.residual, prob.jacobian, w, bcs)
+    b = fem.petsc.create_vector(problem.L)
+    A = fem.petsc.create_matrix(problem.a)
+    snes = PETSc.SNES().create(comm)
+    snes.setOptionsPrefix(OPTIONS_PREFIX)
+    _set_default_options(OPTIONS_PREFIX, DEFAULT_PETSC_OPTIONS, petsc_options)
+    snes.setFunction(problem.F, b)
+    snes.setJacobian(problem.J, A)
+    snes.setTolerances(rtol=num.snes_rtol, atol=num.snes_atol, max_it=num.snes_max_it)
+    snes.setFromOptions()
+    x = compat.petsc_vec(w)
+
+    post = _Post(prob, params, comm)
+    eq = equilibrium.solve(params)
+    unit = params.material.stress_unit
+    n_dim = params.n
+
+    grid = time_grid(tau_end, num.n_steps, num.first_step)
+    if profile_tau is None:
+        profile_tau = np.geomspace(max(grid[1], tau_end * 1e-6), tau_end, num.n_profiles)
+    profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
+    next_profile = 0
+
+    hist = {k: [] for k in ("tau", "stretch", "stress", "uptake", "flux", "osm", "pore")}
+    prof_tau, prof_data = [], []
+    flux_consistent = 0.0
+    flux_pointwise = 0.0
+
+    xdmf_file = None
+    if out_dir is not None:
+        out_dir = Path(out_dir)
+        if root:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        comm.barrier()
+        if xdmf:
+            xdmf_file = compat.xdmf_file(comm, str(out_dir / "fields.xdmf"))
+            xdmf_file.write_mesh(msh)
+
+    def record(tau):
+        u_s, J_s = post.surface()
+        lam = 1.0 + u_s
+        P_m = float(cl.membrane_pressure(lam, c_num))
+        hist["tau"].append(tau)
+        hist["stretch"].append(lam)
+        hist["stress"].append(-P_m * unit + 0.0)
+        hist["uptake"].append(lam**3 - J0)
+        hist["flux"].append(flux_consistent)
+        mix = float(cl.mu_mix(J_s, c_num))
+        hist["osm"].append(mix / n_dim)
+        hist["pore"].append(-mix / n_dim)  # mu = 0 at the surface: p = -mu_mix
+
+    last_snapshot = [-1.0]
+
+    def snapshot(tau):
+        last_snapshot[0] = tau
+        data = post.profiles()
+        if root:
+            prof_tau.append(tau)
+            prof_data.append(data)
+        if xdmf_file is not None:
+            for f in post.funcs.values():
+                xdmf_file.write_function(f, tau * seconds_per_tau / 3600.0)
+
+    def make_result(complete: bool, message: str = "") -> SwellingResult | None:
+        if not root:
+            return None
+        tau_arr = np.array(hist["tau"])
+        profiles = {k: np.array([d[k] for d in prof_data]) for k in (prof_data[0] if prof_data else {})}
+        return SwellingResult(
+            tau=tau_arr, time_s=tau_arr * seconds_per_tau, stretch=np.array(hist["stretch"]),
+            surface_stress_Pa=np.array(hist["stress"]), water_uptake=np.array(hist["uptake"]),
+            flux_integral=np.array(hist["flux"]),
+            surface_osmotic_normalised=np.array(hist["osm"]),
+            surface_pore_normalised=np.array(hist["pore"]),
+            rho=post.rho, profile_tau=np.array(prof_tau),
+            profile_time_s=np.array(prof_tau) * seconds_per_tau, profiles=profiles,
+            solver="fem", time_scale=num.time_scale, seconds_per_tau=seconds_per_tau,
+            equilibrium_stretch=eq.stretch, parameters=params.to_dict(), complete=complete,
+            message=message, stats=dict(stats, wall_s=_time.perf_counter() - wall0,
+                                        flux_integral_pointwise=flux_pointwise,
+                                        mpi_size=comm.size))
+
+    stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0}
+    record(0.0)
+    snapshot(0.0)
+
+    bar = None
+    if progress and root:
+        from tqdm import tqdm
+        bar = tqdm(total=len(grid) - 1, desc=f"fem {params.name}", unit="step", leave=False)
+
+    tau = 0.0
+    try:
+        for k in range(1, len(grid)):
+            target = grid[k]
+            prob.theta.value = 1.0 if k <= num.n_startup else num.theta
+            halvings = 0
+            while tau < target * (1 - 1e-14):
+                dt = min(target - tau, (target - grid[k - 1]) / 2**halvings)
+                prob.dt.value = dt
+                w.x.array[:] = w_n.x.array
+                fem.petsc.set_bc(x, bcs)
+                x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+                snes.solve(None, x)
+                reason = snes.getConvergedReason()
+                its = snes.getIterationNumber()
+                ok = reason > 0 and np.isfinite(snes.getFunctionNorm())
+                if ok:
+                    w.x.scatter_forward()
+                    ok = bool(comm.allreduce(np.all(np.isfinite(w.x.array)), op=MPI.LAND))
+                if not ok:
+                    stats["rejected"] += 1
+                    halvings += 1
+                    if halvings > num.max_cutbacks:
+                        msg = (f"SNES did not converge at tau = {tau:.6g} "
+                               f"(t = {tau * seconds_per_tau / 3600:.6g} h) after "
+                               f"{num.max_cutbacks} step halvings (last step {dt:.3g}, reason "
+                               f"{reason}); the result up to that time is kept"
+                               + (f" in {out_dir}/" if out_dir is not None else "")
+                               + ". Try a smaller numerics.first_step, more numerics.n_steps or "
+                               "a finer mesh (numerics.n_elements).")
+                        raise SolverFailure(msg)
+                    stats["cutbacks"] += 1
+                    continue
+                stats["newton_iterations"] += its
+                stats["steps"] += 1
+                th = float(prob.theta.value)
+                flux_consistent += post.scalar(post.f_step_inflow) * 3.0
+                flux_pointwise += dt * (th * post.scalar(post.f_flux)
+                                        + (1 - th) * post.scalar(post.f_flux_n))
+                tau += dt
+                w_n.x.array[:] = w.x.array
+                record(tau)
+            if bar is not None:
+                bar.update(1)
+            while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
+                snapshot(tau)
+                next_profile += 1
+    except SolverFailure as exc:
+        res = make_result(False, str(exc))
+        if root and out_dir is not None:
+            res.save(out_dir)
+        exc.result = res
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+        if xdmf_file is not None:
+            xdmf_file.close()
+        snes.destroy()
+    if last_snapshot[0] < tau:
+        snapshot(tau)
+    res = make_result(True)
+    if root and out_dir is not None:
+        res.save(out_dir)
+    return res
