@@ -89,10 +89,10 @@ def cmd_presets(args) -> int:
 
 
 def cmd_run(args) -> int:
+    params = _params(args)
     from .api import simulate
     from .fem.solver import SolverFailure
     from .mpi import is_root
-    params = _params(args)
     if args.time_scale:
         params = params.with_values({"numerics.time_scale": args.time_scale})
     out = Path(args.out) if args.out else Path("results") / params.name
@@ -105,17 +105,21 @@ def cmd_run(args) -> int:
         return EXIT_NOT_CONVERGED
     if is_root():
         s = res.summary()
+        t95 = s["time_to_95pct_h"]
+        t95_text = f"after {t95:.3g} h" if t95 is not None else "not reached yet"
         print(f"{params.name} ({args.solver}, time scale '{res.time_scale}'): "
               f"final stretch {s['final_stretch']:.6f} at {s['t_end_h']:.3g} h "
               f"(equilibrium {s['equilibrium_stretch']:.6f}); "
-              f"95 % of the change after {s['time_to_95pct_h']:.3g} h; outputs in {out}/")
+              f"95 % of the change {t95_text}; outputs in {out}/")
     return 0
 
 
 # --------------------------------------------------------------------- main ----
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="gelswell", description="Swelling of free and membrane-constrained "
-                "hydrogel spheres (nonlinear poroelasticity, FEniCSx).")
+                "hydrogel spheres (nonlinear poroelasticity, FEniCSx).",
+                epilog="PETSc options of the FEM solver pass through with their prefix, "
+                "e.g. gelswell run --preset free -gelswell_snes_monitor.")
     p.add_argument("--version", action="version", version=f"gelswell {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -166,10 +170,34 @@ def _register_extra() -> None:
             _EXTRA_COMMANDS.append(m.add_cli)
 
 
+def _split_petsc_options(argv: list[str]) -> tuple[list[str], dict[str, str | None]]:
+    """Take PETSc options of the solver prefix (``-gelswell_snes_monitor``, ...) out of argv."""
+    rest, petsc = [], {}
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a.startswith("-gelswell_"):
+            value = None
+            if i + 1 < len(argv) and not argv[i + 1].startswith("-"):
+                value = argv[i + 1]
+                i += 1
+            petsc[a[len("-gelswell_"):]] = value
+        else:
+            rest.append(a)
+        i += 1
+    return rest, petsc
+
+
 def main(argv: list[str] | None = None) -> int:
     _register_extra()
     parser = build_parser()
+    argv, petsc = _split_petsc_options(list(sys.argv[1:] if argv is None else argv))
     args = parser.parse_args(argv)
+    if petsc:
+        from petsc4py import PETSc
+        opts = PETSc.Options()
+        for k, v in petsc.items():
+            opts["gelswell_" + k] = v
     try:
         return int(args.func(args) or 0)
     except ParameterError as exc:

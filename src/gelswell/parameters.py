@@ -133,7 +133,7 @@ class Numerics:
     max_cutbacks: int = 8        # step halvings allowed for one step before the run stops
     log_floor: float = 1e-4      # FEM: ln(J - 1) continued below this value in Newton iterates
     snes_rtol: float = 1e-10
-    snes_atol: float = 1e-12
+    snes_atol: float = 1e-10     # round-off floor of the residual is about 3e-12
     snes_max_it: int = 30
     time_scale: str = "paper"    # "paper": t = tau a^2 / D(J_inf); "physical": t = tau a^2 / D0
 
@@ -214,6 +214,8 @@ class Parameters:
             lines.append(f"[{sec}]")
             obj = getattr(self, sec)
             for f in fields(obj):
+                if sec == "membrane" and not self.membrane.present and f.name != "law":
+                    continue  # free swelling: G_m and h would be refused on loading
                 v = getattr(obj, f.name)
                 lines.append(f"{f.name} = " + (f'"{v}"' if isinstance(v, str) else repr(v)))
             lines.append("")

@@ -78,11 +78,15 @@ class SwellingResult:
         """Surface stretch interpolated (linearly) at physical times."""
         return np.interp(time_s, self.time_s, self.stretch)
 
-    def time_to_fraction(self, fraction: float) -> float:
-        """First time (s) at which the stretch has made ``fraction`` of its change from the
-        initial to the final value; linear interpolation between stored times."""
+    def time_to_fraction(self, fraction: float, final: float | None = None) -> float:
+        """First time (s) at which the surface stretch has made ``fraction`` of its change from
+        the initial value to ``final`` (default: the equilibrium stretch, or the last computed
+        stretch when no equilibrium is known); linear interpolation between stored times;
+        NaN if the run ended before."""
         lam = np.asarray(self.stretch)
-        change = lam[-1] - lam[0]
+        if final is None:
+            final = self.equilibrium_stretch if math.isfinite(self.equilibrium_stretch) else lam[-1]
+        change = final - lam[0]
         if change == 0:
             return 0.0
         progress = (lam - lam[0]) / change
@@ -115,8 +119,9 @@ class SwellingResult:
             t = self.time_to_fraction(pct / 100.0)
             out[f"time_to_{pct}pct_h"] = t / 3600.0 if math.isfinite(t) else None
         out["time_to_fraction_definition"] = (
-            "first time at which (lambda - lambda(0)) / (lambda_final - lambda(0)) reaches the "
-            "fraction, lambda the surface stretch, lambda_final its last computed value")
+            "first time at which (lambda - lambda(0)) / (lambda_eq - lambda(0)) reaches the "
+            "fraction, lambda the surface stretch, lambda_eq the equilibrium stretch (the exact "
+            "final state); null if the run ended before")
         out["stats"] = self.stats
         out["parameters"] = self.parameters
         return out

@@ -75,6 +75,11 @@ def zero_bc(W, i: int, dofs):
     return fem.dirichletbc(PETSc.ScalarType(0.0), dofs, W.sub(i))
 
 
+def constant_bc(W, i: int, dofs, value: fem.Constant):
+    """Dirichlet condition on sub-space ``i`` with a (changeable) Constant value."""
+    return fem.dirichletbc(value, dofs, W.sub(i))
+
+
 def xdmf_file(comm, path: str):
     return io.XDMFFile(comm, path, "w")
 

@@ -40,6 +40,14 @@ class Sphere1D:
         """Reference gradient of a scalar field as a 3-vector (radial component only)."""
         return ufl.as_vector([q.dx(0), 0, 0])
 
-    def stretches(self, u):
-        """(lambda_r, lambda_t) as UFL expressions."""
-        return 1 + u.dx(0), 1 + u / self.rho
+    def stretches(self, u, at_centre: bool = False):
+        """(lambda_r, lambda_t) as UFL expressions.
+
+        ``at_centre=True``: lambda_t takes its limit lambda_r at rho = 0, for evaluating at
+        mesh vertices (outputs); the weak form itself is only evaluated inside cells.
+        """
+        lr = 1 + u.dx(0)
+        if not at_centre:
+            return lr, 1 + u / self.rho
+        off = ufl.gt(self.rho, 1e-12)
+        return lr, ufl.conditional(off, 1 + u / ufl.conditional(off, self.rho, 1.0), lr)

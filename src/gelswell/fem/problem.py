@@ -45,6 +45,7 @@ class MixedProblem:
     W: fem.FunctionSpace
     w: fem.Function          # unknown at the new time level
     w_n: fem.Function        # previous time level
+    w_trial: fem.Function    # scratch state for the Newton domain guard
     c: cl.Coefficients
     dt: fem.Constant
     theta: fem.Constant
@@ -91,6 +92,6 @@ def build(msh, params: Parameters, facet_tags) -> MixedProblem:
 
     R = R_mech + R_solv
     dw = ufl.TrialFunction(W)
-    return MixedProblem(geom=geom, W=W, w=w, w_n=w_n, c=c, dt=dt, theta=theta, residual=R,
+    return MixedProblem(geom=geom, W=W, w=w, w_n=w_n, w_trial=fem.Function(W), c=c, dt=dt, theta=theta, residual=R,
                         residual_solvent=R_solv, jacobian=ufl.derivative(R, w, dw),
                         dx=dx, ds=ds)

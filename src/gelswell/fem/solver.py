@@ -31,6 +31,8 @@ from . import compat
 from .problem import CENTRE, SURFACE, build
 
 OPTIONS_PREFIX = "gelswell_"
+#: Newton iterates keep J above 1 + GUARD_FRACTION (J0 - 1) (see DomainGuard)
+GUARD_FRACTION = 0.25
 DEFAULT_PETSC_OPTIONS = {
     "snes_type": "newtonls",
     # Full Newton steps: near the swelling front the first iterate may raise the residual a
@@ -49,6 +51,52 @@ class SolverFailure(RuntimeError):
     def __init__(self, message: str, result: SwellingResult | None = None):
         super().__init__(message)
         self.result = result
+
+
+def _snes_solve(snes, x, w, bcs, comm):
+    fem.petsc.set_bc(x, bcs)
+    x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+    snes.solve(None, x)
+    reason = snes.getConvergedReason()
+    ok = reason > 0 and np.isfinite(snes.getFunctionNorm())
+    if ok:
+        w.x.scatter_forward()
+        ok = bool(comm.allreduce(np.all(np.isfinite(w.x.array)), op=MPI.LAND))
+    return ok, reason, snes.getIterationNumber()
+
+
+def _continuation_solve(snes, x, w, bcs, mu_b, mu_start, comm, max_levels: int = 5):
+    """Solve the step; if the surface value jumps (mu_start != 0), reach mu_b = 0 by Newton
+    continuation in the boundary value (mu_b = (1 - s) mu_start, s -> 1 adaptively).
+
+    Only the last solve, with mu_b = 0, is the time step: the intermediate ones only supply
+    Newton's initial guess, so the discrete problem solved is the one with the jump.
+    """
+    mu_b.value = 0.0
+    if mu_start == 0.0:
+        return _snes_solve(snes, x, w, bcs, comm)
+    w_good = w.x.array.copy()
+    s, ds, its_total = 0.0, 1.0, 0
+    reason = 0
+    for _ in range(200):
+        s_try = min(1.0, s + ds)
+        mu_b.value = (1.0 - s_try) * mu_start
+        ok, reason, its = _snes_solve(snes, x, w, bcs, comm)
+        its_total += its
+        if ok:
+            s = s_try
+            w_good[:] = w.x.array
+            if s >= 1.0:
+                mu_b.value = 0.0
+                return True, reason, its_total
+            ds *= 1.5
+        else:
+            w.x.array[:] = w_good
+            ds *= 0.25
+            if ds < 0.25**max_levels:
+                break
+    mu_b.value = 0.0
+    return False, reason, its_total
 
 
 def graded_mesh(comm, n_cells: int, grading: float):
@@ -84,6 +132,51 @@ class SNESProblem:
         A.zeroEntries()
         fem.petsc.assemble_matrix(A, self.a, bcs=self.bcs)
         A.assemble()
+
+
+class DomainGuard:
+    """SNES line-search pre-check that keeps Newton iterates physical.
+
+    The trial state x - y is evaluated at the quadrature points of every cell; while its
+    smallest swelling ratio J falls below ``J_floor`` (> 1: ln(J - 1) and the mobility are
+    defined only for J > 1), the step y is halved.  Converged states never come near the
+    floor (J >= J0 in the model), so the solution is unchanged; only wild iterates are tamed.
+    """
+
+    def __init__(self, prob, J_floor: float, comm, quadrature_degree: int):
+        import basix
+        u, _ = ufl.split(prob.w_trial)
+        lr, lt = prob.geom.stretches(u)
+        pts, _ = basix.make_quadrature(basix.CellType.interval, quadrature_degree)
+        self.expr = fem.Expression(lr * lt**2, pts)
+        msh = prob.W.mesh
+        n_cells = msh.topology.index_map(msh.topology.dim).size_local
+        self.cells = np.arange(n_cells, dtype=np.int32)
+        self.trial = prob.w_trial
+        self.J_floor = J_floor
+        self.comm = comm
+        self.halvings = 0
+
+    def min_J(self) -> float:
+        vals = self.expr.eval(self.cells)
+        local = float(np.min(vals)) if vals.size else np.inf
+        if not np.isfinite(local):
+            local = -np.inf
+        return self.comm.allreduce(local, op=MPI.MIN)
+
+    def __call__(self, x, y):
+        alpha = 1.0
+        tv = compat.petsc_vec(self.trial)
+        for _ in range(40):
+            x.copy(tv)
+            tv.axpy(-alpha, y)
+            tv.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+            if self.min_J() > self.J_floor:
+                break
+            alpha *= 0.5
+            self.halvings += 1
+        if alpha < 1.0:
+            y.scale(alpha)
 
 
 def _set_default_options(prefix: str, defaults: dict, overrides: dict | None) -> None:
@@ -122,6 +215,8 @@ class _Post:
         # profiles interpolated into P1
         self.V1 = compat.scalar_space(prob.W.mesh, 1)
         n = c.n
+        lr, lt = geom.stretches(u, at_centre=True)
+        J = lr * lt**2
         se_r, se_t = cl.radial_effective_stresses(lr, lt, c)
         p = cl.pore_pressure(J, mu, c)
         unit = params.material.stress_unit
@@ -185,8 +280,11 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     W, w, w_n = prob.W, prob.w, prob.w_n
 
     # boundary conditions: u(0) = 0, mu(1) = 0
+    # mu_b stays 0 (the bath); it differs from 0 only inside the Newton continuation of a
+    # step that starts from a state with another surface value (the jump at t = 0+).
+    mu_b = fem.Constant(msh, PETSc.ScalarType(0.0))
     bcs = [compat.zero_bc(W, 0, compat.sub_dofs(W, 0, fdim, tags.find(CENTRE))),
-           compat.zero_bc(W, 1, compat.sub_dofs(W, 1, fdim, tags.find(SURFACE)))]
+           compat.constant_bc(W, 1, compat.sub_dofs(W, 1, fdim, tags.find(SURFACE)), mu_b)]
 
     # initial state: uniform J0, stress-free (MODEL.md section 4)
     c_num = cl.Coefficients.from_parameters(params)
@@ -206,8 +304,11 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     _set_default_options(OPTIONS_PREFIX, DEFAULT_PETSC_OPTIONS, petsc_options)
     snes.setFunction(problem.F, b)
     snes.setJacobian(problem.J, A)
-    snes.setTolerances(rtol=num.snes_rtol, atol=num.snes_atol, max_it=num.snes_max_it)
+    # stol = 0: a step shortened by the domain guard must not count as convergence
+    snes.setTolerances(rtol=num.snes_rtol, atol=num.snes_atol, stol=0.0, max_it=num.snes_max_it)
     snes.setFromOptions()
+    guard = DomainGuard(prob, 1.0 + GUARD_FRACTION * (J0 - 1.0), comm, num.quadrature_degree)
+    snes.setLineSearchPreCheck(guard)
     x = compat.petsc_vec(w)
 
     post = _Post(prob, params, comm)
@@ -277,6 +378,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
             solver="fem", time_scale=num.time_scale, seconds_per_tau=seconds_per_tau,
             equilibrium_stretch=eq.stretch, parameters=params.to_dict(), complete=complete,
             message=message, stats=dict(stats, wall_s=_time.perf_counter() - wall0,
+                                        newton_step_halvings=guard.halvings,
                                         flux_integral_pointwise=flux_pointwise,
                                         mpi_size=comm.size))
 
@@ -290,6 +392,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
         bar = tqdm(total=len(grid) - 1, desc=f"fem {params.name}", unit="step", leave=False)
 
     tau = 0.0
+    mu_start = mu0  # surface value of mu in w_n: the jump to 0 is made by continuation
     try:
         for k in range(1, len(grid)):
             target = grid[k]
@@ -299,15 +402,13 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
                 dt = min(target - tau, (target - grid[k - 1]) / 2**halvings)
                 prob.dt.value = dt
                 w.x.array[:] = w_n.x.array
-                fem.petsc.set_bc(x, bcs)
-                x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-                snes.solve(None, x)
-                reason = snes.getConvergedReason()
-                its = snes.getIterationNumber()
-                ok = reason > 0 and np.isfinite(snes.getFunctionNorm())
-                if ok:
-                    w.x.scatter_forward()
-                    ok = bool(comm.allreduce(np.all(np.isfinite(w.x.array)), op=MPI.LAND))
+                ok, reason, its = _continuation_solve(snes, x, w, bcs, mu_b, mu_start, comm)
+                if not ok and mu_start != 0.0 and k < len(grid) // 4:
+                    # The jump at t = 0+: on a mesh whose surface cell is much thicker than the
+                    # swollen layer of a tiny first step, the discrete step may have no
+                    # solution with J > 1; a larger first step (up to the next grid time) does.
+                    stats["rejected"] += 1
+                    break
                 if not ok:
                     stats["rejected"] += 1
                     halvings += 1
@@ -329,10 +430,14 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
                 flux_pointwise += dt * (th * post.scalar(post.f_flux)
                                         + (1 - th) * post.scalar(post.f_flux_n))
                 tau += dt
+                mu_start = 0.0
                 w_n.x.array[:] = w.x.array
                 record(tau)
             if bar is not None:
                 bar.update(1)
+            if tau < target * (1 - 1e-14):
+                continue  # first step merged with the next one (see above)
+            stats.setdefault("first_step", hist["tau"][1])
             while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
                 snapshot(tau)
                 next_profile += 1

@@ -1,0 +1,89 @@
+"""Shared helpers of the test suite.
+
+The reference formulas here are typed from /work/shared/MODEL.md (sections 3-6) on purpose,
+independently of ``gelswell.constitutive``: the tests compare the library against them.
+"""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from gelswell import constitutive as cl
+from gelswell.parameters import preset
+
+
+# ------------------------------------------------------------------ references ----
+def ref_mu_mix(J, alpha, chi0, chi1):
+    """MODEL.md section 3 (eq. 11), in kT."""
+    return (np.log((J - 1) / J) + (1 - 1 / alpha) / J + (chi0 - chi1) / J**2
+            + 4 * chi1 / J**3 - 3 * chi1 / J**4)
+
+
+def ref_W_mix(J, alpha, chi0, chi1):
+    """MODEL.md section 3: W_mix(J) = (J-1) ln((J-1)/J) - ln(J)/alpha + chi(J) (J-1)/J."""
+    chi = chi0 + chi1 * (J - 1) / J**2
+    return (J - 1) * np.log((J - 1) / J) - np.log(J) / alpha + chi * (J - 1) / J
+
+
+def ref_permeability(J, beta, delta):
+    """MODEL.md section 4: D(J)/D0 = (J - 1 + delta) J^(beta - 1)."""
+    return (J - 1 + delta) * J ** (beta - 1)
+
+
+def ref_membrane_pressure(lam, law, g_m, h_over_a):
+    """MODEL.md section 5, in kT/Omega."""
+    if law == "none":
+        return 0.0
+    if law == "paper":        # eq. 21 of the paper
+        return 2 * g_m * h_over_a * (lam**2 - lam**-4)
+    if law == "thin-shell":
+        return 2 * g_m * h_over_a * (lam**-1 - lam**-7)
+    raise AssertionError(law)
+
+
+def ref_equilibrium_residual(lam, n, alpha, chi0, chi1, law, g_m, h_over_a):
+    """MODEL.md section 6: mu_mix(lam^3) + n (lam^2 - 1)/lam^3 + P_m(lam)."""
+    return (ref_mu_mix(lam**3, alpha, chi0, chi1) + n * (lam**2 - 1) / lam**3
+            + ref_membrane_pressure(lam, law, g_m, h_over_a))
+
+
+def central_diff(f, x, h):
+    """Fourth-order central difference f'(x) (error O(h^4))."""
+    return (-f(x + 2 * h) + 8 * f(x + h) - 8 * f(x - h) + f(x - 2 * h)) / (12 * h)
+
+
+@pytest.fixture(scope="session")
+def ref():
+    """The reference formulas of MODEL.md, typed independently of the library."""
+    return SimpleNamespace(mu_mix=ref_mu_mix, W_mix=ref_W_mix, permeability=ref_permeability,
+                           membrane_pressure=ref_membrane_pressure,
+                           equilibrium_residual=ref_equilibrium_residual,
+                           central_diff=central_diff)
+
+
+# --------------------------------------------------------------- coefficients ----
+@pytest.fixture(scope="session")
+def paper_coeffs():
+    """Dimensionless groups of the paper's 2.24 MPa case (membrane law eq. 21)."""
+    return cl.Coefficients.from_parameters(preset("membrane-2.24MPa"))
+
+
+#: A made-up material with a strong chi1 and a shifted permeability, so that every term of
+#: the constitutive law matters in the derivative checks (not only the paper's values).
+STRONG = dict(n=3e-2, alpha=50.0, chi0=0.3, chi1=0.6, beta=2.0, delta=0.07, g_m=0.02,
+              h_over_a=0.1)
+
+
+@pytest.fixture
+def strong_values():
+    """The made-up material as a dict of Coefficients arguments (without the law)."""
+    return dict(STRONG)
+
+
+@pytest.fixture(scope="session", params=["paper", "strong"])
+def coeffs(request):
+    if request.param == "paper":
+        return cl.Coefficients.from_parameters(preset("membrane-2.24MPa"))
+    return cl.Coefficients(**STRONG, law="paper")
