@@ -58,15 +58,18 @@ def main():
         label, sizes = "n_steps", Ns
         errs = [np.abs(r.stretch[idx(N)] - ref_vals) / ref_vals for r, N in zip(runs, Ns)]
     else:
-        base = args.base or 80
+        base = args.base or 60
         n_steps = args.fixed or 480
         Ms = [base * 2**k for k in range(args.levels)]
         ref = run(params, tau_end, spt, n_steps, first(n_steps), base * 2**(args.levels + 1))
         runs = [run(params, tau_end, spt, n_steps, first(n_steps), M) for M in Ms]
         idx = np.rint(s_probe * n_steps).astype(int)
+        # the grid times (a coarse mesh may merge the first steps: interpolation at the
+        # grid times is then exact, since those times are still hit)
+        t_probe = ref.tau[idx]
         ref_vals = ref.stretch[idx]
         label, sizes = "n_elements", Ms
-        errs = [np.abs(r.stretch[idx] - ref_vals) / ref_vals for r in runs]
+        errs = [np.abs(np.interp(t_probe, r.tau, r.stretch) - ref_vals) / ref_vals for r in runs]
 
     t_h = ref.time_h[idx(base * 2**(args.levels + 1))] if args.kind == "time" else ref.time_h[idx]
     eq = equilibrium.solve(params).stretch

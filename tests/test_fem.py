@@ -55,7 +55,9 @@ def _probe(params, tau_end, n_steps, c, n_el):
                             "numerics.n_elements": n_el})
     res = solve(p, tau_end, seconds_per_tau=1.0, xdmf=False)
     s = np.array([0.25, 0.5, 0.75, 1.0])
-    return res.stretch[np.rint(s * n_steps).astype(int)]
+    tau_probe = tau_end * np.expm1(c * s) / math.expm1(c)
+    # exact at grid times (np.interp hits the stored nodes); robust to merged first steps
+    return np.interp(tau_probe, res.tau, res.stretch)
 
 
 def test_time_convergence_is_second_order():

@@ -91,8 +91,8 @@ def cmd_presets(args) -> int:
 def cmd_run(args) -> int:
     params = _params(args)
     from .api import simulate
-    from .fem.solver import SolverFailure
     from .mpi import is_root
+    from .results import SolverFailure
     if args.time_scale:
         params = params.with_values({"numerics.time_scale": args.time_scale})
     out = Path(args.out) if args.out else Path("results") / params.name

@@ -42,6 +42,15 @@ HISTORY_COLUMNS = ("time_s", "time_h", "tau", "stretch", "surface_stress_Pa", "w
                    "flux_integral", "surface_osmotic_normalised", "surface_pore_normalised")
 
 
+class SolverFailure(RuntimeError):
+    """A run that could not continue (every solver raises it); ``result`` holds what was
+    computed up to the failure (also saved to the run's output folder, if any)."""
+
+    def __init__(self, message: str, result: "SwellingResult | None" = None):
+        super().__init__(message)
+        self.result = result
+
+
 @dataclass
 class SwellingResult:
     tau: np.ndarray

@@ -25,7 +25,7 @@ from petsc4py import PETSc
 from .. import constitutive as cl
 from .. import equilibrium
 from ..parameters import Parameters
-from ..results import SwellingResult
+from ..results import SolverFailure, SwellingResult  # noqa: F401 (re-exported)
 from ..timegrid import time_grid
 from . import compat
 from .problem import CENTRE, SURFACE, build
@@ -43,14 +43,6 @@ DEFAULT_PETSC_OPTIONS = {
     "pc_type": "lu",
     "pc_factor_mat_solver_type": "mumps",
 }
-
-
-class SolverFailure(RuntimeError):
-    """A run that could not continue; ``result`` holds what was computed."""
-
-    def __init__(self, message: str, result: SwellingResult | None = None):
-        super().__init__(message)
-        self.result = result
 
 
 def _snes_solve(snes, x, w, bcs, comm):

@@ -1,0 +1,507 @@
+"""The paper's reduced J-form, as a finite-volume solver independent of FEniCSx.
+
+An independent check of the FEM solver: same ``Parameters`` in, same
+:class:`~gelswell.results.SwellingResult` out (``solver="fd"``).
+
+Formulation (MODEL.md sections 3-4, paper sections 2.4-2.8)
+-----------------------------------------------------------
+The only field is the swelling ratio ``J(rho, tau)`` on the dry radius ``rho`` in [0, 1].
+
+* Closure (eq. 19): ``lambda_t^3 rho^3 = V(rho) = int_0^rho 3 x^2 J dx``;
+  ``lambda_r = J / lambda_t^2``.
+* Mechanical equilibrium (paper section 2.5) in true stresses,
+  ``d sigma_r/dr + 2 (sigma_r - sigma_t)/r = 0``.  The pore pressure cancels from
+  ``sigma_r - sigma_t = n (lambda_r^2 - lambda_t^2)/J``, so in the reference coordinate
+  ``d sigma_r / d rho = -2 n (lambda_r^2 - lambda_t^2) / (lambda_t^3 rho)``.  With
+  ``mu = g - sigma_r``, ``g(J, lambda_t) = mu_mix(J) + n (lambda_r^2 - 1)/J`` (MODEL.md
+  section 3: ``p = mu - mu_mix``, ``sigma_r = sigma'_r - p``) this gives eq. 17 as
+
+      d mu / d rho = d g / d rho + 2 n (lambda_r^2 - lambda_t^2) / (lambda_t^3 rho),
+
+  a local expression: ``mu`` itself is never an unknown.
+* Surface (eq. 20/21): ``mu(1) = 0`` and ``sigma_r(1) = -P_m(lambda_t(1))`` give the
+  algebraic equation ``g(J_s, lambda_t(1)) + P_m(lambda_t(1)) = 0`` for the surface value
+  ``J_s``.  Centre: no flux.
+* Conservation (eq. 16/18): ``dJ/dtau = rho^-2 d/drho (rho^2 m dmu/drho)`` with
+  ``m = (D(J)/D0) (J - 1) lambda_t^4 / J^2`` (eq. 14-15 with the section 2.8 shift).
+
+Discretisation
+--------------
+Cell-centred finite volumes on ``N`` cells whose faces are ``rho = 1 - (1 - xi)^grading``
+of a uniform ``xi`` (the FEM mesh map): cells shrink toward the surface, where the front
+starts.  Default ``grading = numerics.grading`` (2) and ``N = 200``: a uniform grid
+(``grading = 1``) is only first-order-like until the early, steep front is resolved
+(relative error 1e-3 at N = 400), the graded one is second order from N = 50 (relative
+error about 1e-4 at N = 200 at every time; docs/verification-fd.md).  The surface cell is
+``(1/N)^grading`` wide; keep it above about 1e-7 (round-off of the surface flux grows like
+``dt / width``).
+
+* Unknowns, interleaved so that the Jacobian is banded (3 sub-, 2 super-diagonals):
+  ``x = [J_0, L_0, J_1, L_1, ..., J_{N-1}, L_{N-1}, J_s]`` with ``J_i`` the cell average and
+  ``L_i = lambda_t^3`` at the outer face ``rho_{i+1/2}`` of cell ``i``.
+* Closure, exact for cell averages: ``L_i rho_{i+1/2}^3 - L_{i-1} rho_{i-1/2}^3 = w_i J_i``,
+  ``w_i = rho_{i+1/2}^3 - rho_{i-1/2}^3`` (the discrete ``dV/drho = 3 rho^2 J``).  At a cell
+  centre ``V(rho_i) = V_{i-1/2} + J_i (rho_i^3 - rho_{i-1/2}^3)`` (second order).
+* Face flux ``F = rho^2 m dmu/drho``: ``dg/drho`` by the difference of the cell-centre values
+  of ``g`` (the surface face: ``(g_s - g_{N-1}) / (1 - rho_{N-1})``, the half-cell difference
+  that keeps the scheme monotone and second order, as for any cell-centred Dirichlet
+  condition), ``J`` at the face linearly interpolated, ``lambda_t`` at the face exact from
+  ``L``.  Second order in space (asymptotically on a uniform grid, see above).
+* Cell balance ``w_i dJ_i/dtau = 3 (F_{i+1/2} - F_{i-1/2})``: summed over the cells it
+  telescopes to the surface inflow, so ``lambda_t(1)^3 - J0 = sum_i w_i (J_i - J0)`` equals
+  the theta-weighted time integral of ``3 F(1)`` to round-off (discrete conservation).
+* Time: theta-method on the flux (theta = 1/2, Crank-Nicolson), the closure and the surface
+  equation at the new time level; ``numerics.n_startup`` backward-Euler steps first
+  (Rannacher start-up); geometric steps from :mod:`gelswell.timegrid`; a failed step is
+  halved up to ``numerics.max_cutbacks`` times.
+* Newton at each step with the exact banded Jacobian, obtained by complex-step
+  differentiation with 6 column colours (exact to round-off, no step-size error; 6 complex
+  residual evaluations, vectorised) and factorised by LAPACK's banded LU
+  (:func:`scipy.linalg.solve_banded`): the cost per step is linear in ``N``.  The Newton
+  update is taken in ``log(J - 1)`` and ``log(lambda_t^3)`` (``J > 1`` by construction, the
+  log-singularity of mu_mix at J = 1 tamed), from a guess extrapolated from the last two
+  steps.
+"""
+from __future__ import annotations
+
+import math
+import time as _time
+from pathlib import Path
+
+import numpy as np
+from scipy.linalg import solve_banded
+
+from . import constitutive as cl
+from . import equilibrium
+from .parameters import Parameters, ParameterError
+from .results import SolverFailure  # noqa: F401  (re-exported)
+from .results import PROFILE_FIELDS, SwellingResult
+from .timegrid import growth_rate as _growth_rate
+from .timegrid import time_grid_c
+
+#: Bandwidths of the Jacobian in the interleaved ordering (lower, upper).
+BANDS = (3, 2)
+_N_COLOURS = BANDS[0] + BANDS[1] + 1
+_CS_STEP = 1e-30          # complex-step size (no cancellation: any tiny value works)
+#: Largest change of log(J - 1) or log(lambda_t^3) in one Newton update.
+_MAX_LOG_STEP = 3.0
+
+
+# ------------------------------------------------------------------ grid ----
+def radial_faces(n_points: int, grading: float = 1.0) -> np.ndarray:
+    """Cell faces on [0, 1]: ``rho = 1 - (1 - xi)^grading`` of a uniform ``xi`` (1 = uniform)."""
+    xi = np.linspace(0.0, 1.0, n_points + 1)
+    rf = 1.0 - (1.0 - xi) ** grading
+    rf[0], rf[-1] = 0.0, 1.0
+    return rf
+
+
+class ReducedProblem:
+    """The discrete reduced J-form of one parameter set on one grid.
+
+    All methods accept a state ``x`` of shape ``(..., 2 N + 1)`` (leading axes are
+    broadcast, which vectorises the complex-step Jacobian over the colours).
+    """
+
+    def __init__(self, params: Parameters, n_points: int = 200, grading: float = 2.0):
+        if not (isinstance(n_points, (int, np.integer)) and n_points >= 3):
+            raise ParameterError(f"n_points = {n_points!r} is not allowed: it must be an "
+                                 "integer of at least 3.")
+        if not (math.isfinite(grading) and grading >= 1.0):
+            raise ParameterError(f"grading = {grading!r} is not allowed: it must be at least 1 "
+                                 "(1 = uniform grid).")
+        self.params = params
+        self.c = cl.Coefficients.from_parameters(params)
+        self.N = N = int(n_points)
+        rf = radial_faces(N, grading)
+        rc = 0.5 * (rf[:-1] + rf[1:])
+        self.rf, self.rc = rf, rc
+        self.w = rf[1:] ** 3 - rf[:-1] ** 3                 # 3 int_cell x^2 dx
+        self.rf3 = rf ** 3
+        self.rc3 = rc ** 3
+        self.dc3 = rc ** 3 - rf[:-1] ** 3                   # inner half of each cell
+        self.rfi = rf[1:-1]                                  # interior faces
+        self.dri = rc[1:] - rc[:-1]
+        self.ai = (self.rfi - rc[:-1]) / self.dri            # linear interpolation weight
+        self.dr_s = 1.0 - rc[-1]
+        self.size = 2 * N + 1
+        self.J0 = params.material.J0
+
+    # ------------------------------------------------------------ state ----
+    def initial_state(self) -> np.ndarray:
+        """Uniform J0, stress-free: lambda_t^3 = J0 everywhere, J_s = J0 (MODEL.md section 4)."""
+        x = np.full(self.size, self.J0)
+        return x
+
+    def split(self, x):
+        N = self.N
+        return x[..., 0:2 * N:2], x[..., 1:2 * N:2], x[..., 2 * N]
+
+    def _kinematics(self, J, L, Js):
+        """lambda_t, lambda_r, g = mu_mix + sigma'_r at the N cell centres and (last) rho = 1;
+        V = lambda_t^3 rho^3 at the outer and inner face of each cell."""
+        c = self.c
+        V = L * self.rf3[1:]                                     # V at outer faces
+        Vin = np.concatenate([np.zeros_like(V[..., :1]), V[..., :-1]], axis=-1)
+        lt_c = ((Vin + J * self.dc3) / self.rc3) ** (1.0 / 3.0)   # eq. 19 at cell centres
+        lt_s = L[..., -1:] ** (1.0 / 3.0)                          # eq. 19 at rho = 1
+        Jall = np.concatenate([J, Js[..., None]], axis=-1)
+        lt = np.concatenate([lt_c, lt_s], axis=-1)
+        lr = Jall / lt**2
+        g = cl.mu_mix(Jall, c) + c.n * (lr**2 - 1) / Jall          # mu_mix + sigma'_r (section 3)
+        return lt, lr, g, V, Vin
+
+    def _fluxes(self, J, L, Js):
+        c, n = self.c, self.c.n
+        lt, lr, g, V, Vin = self._kinematics(J, L, Js)
+        # interior faces
+        lt_f = L[..., :-1] ** (1.0 / 3.0)                          # eq. 19, exact at faces
+        J_f = J[..., :-1] + (J[..., 1:] - J[..., :-1]) * self.ai
+        lr_f = J_f / lt_f**2
+        # eq. 17: dmu/drho = dg/drho + 2 n (lr^2 - lt^2)/(lt^3 rho)
+        G = (g[..., 1:-1] - g[..., :-2]) / self.dri + 2 * n * (lr_f**2 - lt_f**2) / (
+            lt_f**3 * self.rfi)
+        F_int = self.rfi**2 * cl.radial_mobility(lr_f, lt_f, c) * G   # eq. 14: rho^2 m dmu/drho
+        # surface face (rho = 1): half-cell difference to the surface value J_s
+        lt_s, lr_s = lt[..., -1:], lr[..., -1:]
+        G_s = (g[..., -1:] - g[..., -2:-1]) / self.dr_s + 2 * n * (lr_s**2 - lt_s**2) / lt_s**3
+        F_s = cl.radial_mobility(lr_s, lt_s, c) * G_s
+        zero = np.zeros_like(F_s)
+        F = np.concatenate([zero, F_int, F_s], axis=-1)
+        return F, (lt, lr, g, V, Vin, G, G_s)
+
+    def fluxes(self, x):
+        """Face fluxes ``F = rho^2 m dmu/drho`` at the N + 1 faces (F[0] = 0 at the centre)."""
+        return self._fluxes(*self.split(x))[0]
+
+    def residual(self, x, J_old, F_old, dt, theta):
+        """Scaled residual (each row O(1)): cell balances, closure, surface equation."""
+        N = self.N
+        J, L, Js = self.split(x)
+        F, (lt, _, g, V, Vin, _, _) = self._fluxes(J, L, Js)
+        r = np.empty(x.shape, dtype=np.result_type(x, float))
+        div = theta * (F[..., 1:] - F[..., :-1]) + (1 - theta) * (F_old[1:] - F_old[:-1])
+        r[..., 0:2 * N:2] = (J - J_old) - 3.0 * dt / self.w * div         # eq. 18, theta-method
+        r[..., 1:2 * N:2] = (V - Vin) / self.w - J                       # eq. 19: dV = 3 rho^2 J
+        lt_s = lt[..., -1]
+        r[..., 2 * N] = g[..., -1] + cl.membrane_pressure(lt_s, self.c)  # eq. 20/21: mu_b = 0
+        return r
+
+    def jacobian_banded(self, x, J_old, F_old, dt, theta) -> np.ndarray:
+        """Exact Jacobian in LAPACK banded storage (complex step, column colouring)."""
+        lo, up = BANDS
+        n = self.size
+        cols = np.arange(n)
+        colour = cols % _N_COLOURS
+        X = np.repeat(x[None, :].astype(complex), _N_COLOURS, axis=0)
+        X[colour, cols] += 1j * _CS_STEP
+        R = self.residual(X, J_old, F_old, dt, theta).imag / _CS_STEP   # (colours, n)
+        ab = np.zeros((lo + up + 1, n))
+        for d in range(-up, lo + 1):          # row = col + d
+            j = cols[max(0, -d):n - max(0, d)]
+            ab[up + d, j] = R[colour[j], j + d]
+        return ab
+
+    # ---------------------------------------------------------- outputs ----
+    def surface(self, x):
+        """(lambda_t(1), J_s)."""
+        return float(x[2 * self.N - 1]) ** (1.0 / 3.0), float(x[2 * self.N])
+
+    def profiles(self, x) -> dict[str, np.ndarray]:
+        """Every field of :data:`gelswell.results.PROFILE_FIELDS` at the cell centres and rho = 1."""
+        c, n = self.c, self.c.n
+        unit = self.params.material.stress_unit
+        J, L, Js = self.split(x)
+        _, (lt, lr, g, _, _, G, G_s) = self._fluxes(J, L, Js)
+        # mu: the discrete potential of the fluxes, mu(1) = 0 (boundary condition)
+        steps = np.concatenate([G * self.dri, G_s * self.dr_s])
+        mu = np.concatenate([-np.cumsum(steps[::-1])[::-1], [0.0]])
+        Jp = np.concatenate([J, [Js]])
+        mix = cl.mu_mix(Jp, c)
+        p = mu - mix                                         # pore pressure, MODEL.md section 3
+        s_eff_r = n * (lr**2 - 1) / Jp                       # sigma'_i = n (l_i^2 - 1)/J
+        s_eff_t = n * (lt**2 - 1) / Jp
+        out = {
+            "stretch_t": lt, "stretch_r": lr, "J": Jp, "fluid_fraction": 1 - 1 / Jp,
+            "mu_normalised": mu / n,
+            "sigma_eff_r_Pa": s_eff_r * unit, "sigma_eff_t_Pa": s_eff_t * unit,
+            "pore_pressure_Pa": p * unit, "osmotic_normalised": mix / n,
+            "sigma_r_Pa": (s_eff_r - p) * unit, "sigma_t_Pa": (s_eff_t - p) * unit,
+        }
+        assert set(out) == set(PROFILE_FIELDS)
+        return out
+
+    @property
+    def rho(self) -> np.ndarray:
+        return np.concatenate([self.rc, [1.0]])
+
+
+# ---------------------------------------------------------------- Newton ----
+class _NewtonFailure(Exception):
+    pass
+
+
+def _update(x, dx, alpha, N):
+    """x moved by alpha dx, with the Newton step taken in log(J - 1) and log(L).
+
+    The linearised step in ``y = log(J - 1)`` is ``dJ / (J - 1)`` (the same linear solve,
+    columns rescaled), so ``J_new = 1 + (J - 1) exp(alpha dJ / (J - 1))``: ``J > 1`` and
+    ``lambda_t > 0`` hold by construction, and the log-singularity of mu_mix at J = 1 and
+    the jump of J over orders of magnitude in ``J - 1`` at the front become mild.
+    """
+    out = np.empty_like(x)
+    base = x.copy()
+    base[0:2 * N:2] -= 1.0
+    base[2 * N] -= 1.0
+    step = np.clip(alpha * dx / base, -_MAX_LOG_STEP, _MAX_LOG_STEP)
+    out[:] = base * np.exp(step)
+    out[0:2 * N:2] += 1.0
+    out[2 * N] += 1.0
+    return out
+
+
+def _extrapolate(x_prev, x, ratio, N):
+    """Linear extrapolation in log(J - 1), log(L) by ``ratio`` of the last step (the guess)."""
+    a, b = x_prev.copy(), x.copy()
+    for v in (a, b):
+        v[0:2 * N:2] -= 1.0
+        v[2 * N] -= 1.0
+    out = b * np.exp(np.clip(ratio * np.log(b / a), -_MAX_LOG_STEP, _MAX_LOG_STEP))
+    out[0:2 * N:2] += 1.0
+    out[2 * N] += 1.0
+    return out
+
+
+def newton(prob: ReducedProblem, x, J_old, F_old, dt, theta, *, atol, xtol, max_it):
+    """Solve one step; returns (x, iterations).  Raises _NewtonFailure.
+
+    Full Newton steps in ``log(J - 1)`` and ``log(lambda_t^3)`` (:func:`_update`), halved
+    only if the residual would not be finite.  Converged when the scaled residual is below
+    ``atol`` or when the error left after an update, estimated from the size ``dy`` of the
+    update in ``log(J - 1)``, ``log(lambda_t^3)`` and its contraction ``q`` (``dy`` itself,
+    or ``dy q / (1 - q)`` once ``q < 1/2``) is below ``xtol``.  The residual alone cannot
+    be the test: it has a round-off floor that grows with ``dt / cell volume`` (stiff rows
+    of the small cells at large steps).
+    """
+    N = prob.N
+    r = prob.residual(x, J_old, F_old, dt, theta)
+    nr = float(np.max(np.abs(r)))
+    if not math.isfinite(nr):
+        raise _NewtonFailure("non-finite residual at the initial guess")
+    dy_prev = 0.0
+    for it in range(max_it):
+        if nr <= atol:
+            return x, it
+        ab = prob.jacobian_banded(x, J_old, F_old, dt, theta)
+        try:
+            dx = solve_banded(BANDS, ab, -r, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise _NewtonFailure(f"singular Jacobian ({exc})") from None
+        if not np.all(np.isfinite(dx)):
+            raise _NewtonFailure("non-finite Newton update")
+        base = x.copy()
+        base[0:2 * N:2] -= 1.0
+        base[2 * N] -= 1.0
+        dy = float(np.max(np.abs(dx / base)))        # size of the step in log(J - 1), log(L)
+        alpha = 1.0
+        for _ in range(8):
+            x_try = _update(x, dx, alpha, N)
+            r_try = prob.residual(x_try, J_old, F_old, dt, theta)
+            nr_try = float(np.max(np.abs(r_try)))
+            if math.isfinite(nr_try):
+                break
+            alpha *= 0.5
+        else:
+            raise _NewtonFailure("non-finite residual along the Newton direction")
+        x, r, nr = x_try, r_try, nr_try
+        # error left after this update: dy itself, or dy * q / (1 - q) with the observed
+        # contraction q = dy / dy_prev (conservative for quadratic convergence)
+        q = dy / dy_prev if dy_prev > 0 else 1.0
+        if alpha == 1.0 and (dy <= xtol or (q < 0.5 and dy * q / (1 - q) <= xtol)):
+            return x, it + 1
+        dy_prev = dy
+    if nr <= atol:
+        return x, max_it
+    raise _NewtonFailure(f"no convergence in {max_it} iterations (|r| = {nr:.3g}, "
+                         f"last log-step {dy:.3g})")
+
+
+# ----------------------------------------------------------------- solve ----
+def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
+          out_dir: str | Path | None = None, progress: bool = False, comm=None,
+          n_points: int = 200, grading: float | None = None, theta: float | None = None,
+          n_steps: int | None = None, first_step: float | None = None,
+          growth_rate: float | None = None, n_startup: int | None = None,
+          profile_tau: np.ndarray | None = None, newton_atol: float = 1e-10,
+          newton_xtol: float = 1e-12, newton_max_it: int | None = None,
+          predictor: bool = True) -> SwellingResult:
+    """Run the reduced J-form solver from tau = 0 to ``tau_end`` (tau = D0 t / a^2).
+
+    Options (keyword, default from ``params.numerics`` where one exists): ``n_points`` cells
+    (200), ``grading`` (``numerics.grading``; 1 = uniform), ``theta``, ``n_steps``,
+    ``first_step``, ``growth_rate`` (the ``c`` of :mod:`gelswell.timegrid`; overrides
+    ``first_step``), ``n_startup`` backward-Euler steps, ``profile_tau`` (output times of
+    the profiles; default ``numerics.n_profiles`` log-spaced, plus tau = 0), Newton
+    tolerances ``newton_atol`` (scaled residual, 1e-10), ``newton_xtol`` (estimated error
+    in log(J - 1) left after the last update, 1e-12) and ``newton_max_it``
+    (``numerics.snes_max_it``), ``predictor`` (extrapolated initial guess, True).
+
+    Serial; under MPI every rank computes the same cheap run and rank 0 writes ``out_dir``.
+    Raises :class:`SolverFailure` (with the partial result) if a step fails after
+    ``numerics.max_cutbacks`` halvings.
+    """
+    wall0 = _time.perf_counter()
+    num = params.numerics
+    theta = num.theta if theta is None else float(theta)
+    grading = num.grading if grading is None else float(grading)
+    if not 0.5 <= theta <= 1.0:
+        raise ParameterError(f"theta = {theta!r} is not allowed: it must lie in [0.5, 1].")
+    n_steps = num.n_steps if n_steps is None else int(n_steps)
+    n_startup = num.n_startup if n_startup is None else int(n_startup)
+    newton_max_it = num.snes_max_it if newton_max_it is None else int(newton_max_it)
+    if not (math.isfinite(tau_end) and tau_end > 0):
+        raise ParameterError(f"tau_end = {tau_end!r} is not allowed: it must be positive.")
+    if growth_rate is None:
+        fs = num.first_step if first_step is None else float(first_step)
+        if not fs < tau_end:
+            raise ParameterError(f"first_step = {fs!r} is not allowed: it must be smaller than "
+                                 f"tau_end = {tau_end!r}.")
+        growth_rate = _growth_rate(tau_end, n_steps, fs)
+    grid = time_grid_c(tau_end, n_steps, growth_rate)
+    root = comm is None or comm.rank == 0
+
+    prob = ReducedProblem(params, n_points, grading)
+    c = prob.c
+    J0 = params.material.J0
+    unit = params.material.stress_unit
+    eq = equilibrium.solve(params)
+
+    if profile_tau is None:
+        profile_tau = np.geomspace(max(grid[1], tau_end * 1e-6), tau_end, num.n_profiles)
+    profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
+    next_profile = 0
+
+    x = prob.initial_state()
+    F = prob.fluxes(x)                   # zero: uniform stress-free state
+    hist = {k: [] for k in ("tau", "stretch", "stress", "uptake", "flux", "osm", "pore")}
+    prof_tau, prof_data = [], []
+    flux_integral = 0.0
+    rejections: list = []               # (tau, dt, reason) of the first 20 failed attempts
+    stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0,
+             "n_points": prob.N, "grading": grading, "theta": theta, "n_startup": n_startup,
+             "growth_rate": growth_rate}
+
+    def record(tau):
+        lam, Js = prob.surface(x)
+        mix = float(cl.mu_mix(Js, c))
+        hist["tau"].append(tau)
+        hist["stretch"].append(lam)
+        hist["stress"].append(-float(cl.membrane_pressure(lam, c)) * unit + 0.0)
+        hist["uptake"].append(float(x[2 * prob.N - 1]) - J0)   # lambda_t(1)^3 - J0
+        hist["flux"].append(flux_integral)
+        hist["osm"].append(mix / c.n)
+        hist["pore"].append(-mix / c.n)     # mu = 0 at the surface: p = -mu_mix
+
+    def snapshot(tau):
+        prof_tau.append(tau)
+        prof_data.append(prob.profiles(x))
+
+    def make_result(complete: bool, message: str = "") -> SwellingResult:
+        tau_arr = np.array(hist["tau"])
+        pt = np.array(prof_tau)
+        profiles = {k: np.array([d[k] for d in prof_data]) for k in PROFILE_FIELDS}
+        return SwellingResult(
+            tau=tau_arr, time_s=tau_arr * seconds_per_tau, stretch=np.array(hist["stretch"]),
+            surface_stress_Pa=np.array(hist["stress"]), water_uptake=np.array(hist["uptake"]),
+            flux_integral=np.array(hist["flux"]),
+            surface_osmotic_normalised=np.array(hist["osm"]),
+            surface_pore_normalised=np.array(hist["pore"]),
+            rho=prob.rho, profile_tau=pt, profile_time_s=pt * seconds_per_tau,
+            profiles=profiles, solver="fd", time_scale=num.time_scale,
+            seconds_per_tau=seconds_per_tau, equilibrium_stretch=eq.stretch,
+            parameters=params.to_dict(), complete=complete, message=message,
+            stats=dict(stats, wall_s=_time.perf_counter() - wall0, rejections=rejections))
+
+    record(0.0)
+    snapshot(0.0)
+    bar = None
+    if progress and root:
+        from tqdm import tqdm
+        bar = tqdm(total=len(grid) - 1, desc=f"fd {params.name}", unit="step", leave=False)
+
+    tau = 0.0
+    x_prev, dt_prev = None, None
+    try:
+        for k in range(1, len(grid)):
+            target = grid[k]
+            th = 1.0 if k <= n_startup else theta     # Rannacher start-up: backward Euler
+            halvings = 0
+            while tau < target * (1 - 1e-14):
+                dt = min(target - tau, (target - grid[k - 1]) / 2**halvings)
+                J_old = x[0:2 * prob.N:2].copy()
+                guesses = [x]
+                if predictor and x_prev is not None:
+                    guesses.insert(0, _extrapolate(x_prev, x, dt / dt_prev, prob.N))
+                try:
+                    for i, guess in enumerate(guesses):
+                        try:
+                            x_new, its = newton(prob, guess.copy(), J_old, F, dt, th,
+                                                atol=newton_atol, xtol=newton_xtol,
+                                                max_it=newton_max_it)
+                            break
+                        except _NewtonFailure:
+                            if i == len(guesses) - 1:
+                                raise             # the last guess is the old state itself
+                except _NewtonFailure as exc:
+                    stats["rejected"] += 1
+                    if len(rejections) < 20:
+                        rejections.append((tau, dt, str(exc)))
+                    halvings += 1
+                    if halvings > num.max_cutbacks:
+                        msg = (f"the fd solver stopped at tau = {tau:.6g} "
+                               f"(t = {tau * seconds_per_tau / 3600:.6g} h): Newton did not "
+                               f"converge after {num.max_cutbacks} step halvings (last step "
+                               f"{dt:.3g}: {exc}); the result up to that time is kept"
+                               + (f" in {out_dir}/" if out_dir is not None else "")
+                               + ". Try a smaller numerics.first_step, more numerics.n_steps "
+                               "or more n_points.")
+                        raise SolverFailure(msg) from None
+                    stats["cutbacks"] += 1
+                    continue
+                F_new = prob.fluxes(x_new)
+                # theta-weighted surface inflow: the same weights as the cell balances,
+                # so the discrete water balance is exact
+                flux_integral += 3.0 * dt * (th * F_new[-1] + (1 - th) * F[-1])
+                # the initial state is no solution of the scheme (J_s jumps at 0+):
+                # extrapolate only from computed steps
+                x_prev, dt_prev = (x, dt) if tau > 0 else (None, None)
+                x, F = x_new, F_new
+                tau += dt
+                stats["steps"] += 1
+                stats["newton_iterations"] += its
+                record(tau)
+            if bar is not None:
+                bar.update(1)
+            while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
+                if not prof_tau or prof_tau[-1] != tau:
+                    snapshot(tau)
+                next_profile += 1
+    except (SolverFailure, KeyboardInterrupt) as exc:
+        res = make_result(False, str(exc) or "interrupted")
+        if root and out_dir is not None:
+            res.save(out_dir)
+        if isinstance(exc, SolverFailure):
+            exc.result = res
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    if prof_tau[-1] < tau:
+        snapshot(tau)
+    res = make_result(True)
+    if root and out_dir is not None:
+        res.save(out_dir)
+    return res
+
+
+__all__ = ["solve", "ReducedProblem", "SolverFailure", "radial_faces", "newton", "BANDS"]

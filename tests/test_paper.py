@@ -1,0 +1,114 @@
+"""``gelswell paper --quick``: figures, tables and the numbers the paper reports."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from gelswell import cli, equilibrium, figures
+from gelswell.parameters import PAPER_CASES, preset
+
+
+@pytest.fixture(scope="module")
+def paper_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    rc = cli.main(["paper", "--quick", "--quiet", "--out", str(out)])
+    assert rc == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def table(paper_dir):
+    return figures.read_table(paper_dir / "paper_table.csv")
+
+
+@pytest.mark.parametrize("name", figures.FIGURES)
+@pytest.mark.parametrize("ext", figures.FORMATS)
+def test_figure_files(paper_dir, name, ext):
+    p = paper_dir / f"{name}.{ext}"
+    assert p.is_file() and p.stat().st_size > 5000
+
+
+def test_tables_and_case_outputs(paper_dir):
+    assert (paper_dir / "paper_table.md").read_text().startswith("| quantity |")
+    assert (paper_dir / "paper_table.csv").is_file()
+    for case in PAPER_CASES:
+        for f in ("history.csv", "profiles.npz", "summary.json"):
+            assert (paper_dir / case / f).is_file()
+
+
+def test_figures_rebuild_from_saved_outputs(paper_dir, tmp_path):
+    results = figures.load_cases(paper_dir)
+    paths = figures.make_figures(results, tmp_path)
+    assert len(paths) == len(figures.FIGURES) * len(figures.FORMATS)
+
+
+@pytest.mark.parametrize("case", PAPER_CASES)
+def test_final_stretch_matches_root(paper_dir, case):
+    s = json.loads((paper_dir / case / "summary.json").read_text())
+    root = equilibrium.solve(preset(case)).stretch
+    assert s["equilibrium_stretch"] == pytest.approx(root, rel=1e-12)
+    lam20 = s["final_stretch"]
+    assert s["t_end_h"] == pytest.approx(20.0)
+    if case == "free":
+        # the free gel is equilibrated at 20 h (about 2.4e-4 relative below the root)
+        assert abs(lam20 - root) / root < 5e-4
+    else:
+        # the constrained gels still swell at 20 h: just below the root (about 0.5-0.6 %)
+        assert lam20 < root
+        assert (root - lam20) / root < 0.01
+
+
+def test_table_against_the_paper(table):
+    assert table["final_stretch_transient:free"]["computed"] == pytest.approx(3.18, rel=0.01)
+    assert table["final_stretch_root:free"]["computed"] == pytest.approx(3.18, rel=0.01)
+    assert table["final_stretch_transient:membrane-2.24MPa"]["computed"] == pytest.approx(
+        1.56, rel=0.01)
+    assert table["final_stretch_root:membrane-2.24MPa"]["computed"] == pytest.approx(
+        1.56, rel=0.01)
+    # the paper's "about 1.64" is read off a figure; the root is 1.667
+    assert table["final_stretch_root:membrane-1.14MPa"]["computed"] == pytest.approx(
+        1.64, rel=0.025)
+    assert table["fluid_fraction_root:free"]["computed"] == pytest.approx(0.97, abs=0.005)
+    assert table["fluid_fraction_root:membrane-2.24MPa"]["computed"] == pytest.approx(
+        0.74, abs=0.005)
+    for case, D in (("free", 1.02e-8), ("membrane-1.14MPa", 4.53e-10),
+                    ("membrane-2.24MPa", 3.19e-10)):
+        row = table[f"D_inf:{case}"]
+        assert row["paper"] == pytest.approx(D)
+        assert row["computed"] == pytest.approx(D, rel=0.02)
+        assert row["rel_diff"] == pytest.approx((row["computed"] - D) / D)
+
+
+def test_times_to_equilibrium(table):
+    assert 2.0 < table["time_to_equilibrium:free"]["computed"] < 12.0
+    for case in ("membrane-1.14MPa", "membrane-2.24MPa"):
+        assert 5.0 < table[f"time_to_equilibrium:{case}"]["computed"] < 30.0
+    # the constrained gels take longer than the free one (paper: ~5 h vs ~15 h)
+    assert (table["time_to_equilibrium:membrane-2.24MPa"]["computed"]
+            > table["time_to_equilibrium:free"]["computed"])
+
+
+def test_pressures_exponents_and_ratios(table):
+    p = table["pore_pressure_root_abs:membrane-2.24MPa"]["computed"]
+    assert 1.0 < p < 1.5                      # paper: ~ -1.25 MPa (opposite sign convention)
+    s = table["surface_stress_root_abs:membrane-2.24MPa"]["computed"]
+    assert 1.0 < s < 1.44                     # measured blocking stress 1.44 MPa
+    for case in PAPER_CASES:
+        assert 0.35 < table[f"early_exponent:{case}"]["computed"] < 0.55   # paper: ~0.5
+    for th in figures.RATIO_TIMES_H:
+        assert 1.7 < table[f"radius_ratio:{th:g}h"]["computed"] < 2.3     # paper: ~2
+
+
+def test_power_law_fit_recovers_a_known_exponent():
+    import numpy as np
+    from gelswell.results import SwellingResult
+    t = np.geomspace(1e-6, 20, 200) * 3600.0
+    lam = 1.0 + np.minimum(0.01 + 0.5 * (t / 3600.0) ** 0.5, 2.0)
+    n = t.size
+    res = SwellingResult(tau=t, time_s=t, stretch=lam, surface_stress_Pa=np.zeros(n),
+                         water_uptake=np.zeros(n), flux_integral=np.zeros(n),
+                         equilibrium_stretch=3.0)
+    fit = figures.power_law_fit(res)
+    assert fit["n_points"] > 5
+    assert fit["exponent"] == pytest.approx(0.5, abs=0.03)
