@@ -7,7 +7,7 @@ DEBS := python3-dolfinx-real python3-scipy python3-matplotlib python3-meshio pyt
         python3-tqdm python3-venv python3-pip python3-setuptools
 MPIRUN := mpirun --allow-run-as-root --oversubscribe -n 2
 
-.PHONY: setup test test-serial test-mpi paper bench clean
+.PHONY: setup test paper bench clean
 
 # Idempotent: installs Debian's packages only when something is missing, then the venv.
 setup: .venv/.stamp
@@ -33,6 +33,8 @@ paper: setup
 
 bench: setup
 	$(PY) benchmarks/bench_fem.py
+	$(PY) benchmarks/bench_fd.py
+	$(PY) benchmarks/cross_fem_fd.py
 
 clean:
 	rm -rf .venv results src/*.egg-info
