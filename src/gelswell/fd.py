@@ -75,9 +75,9 @@ from . import constitutive as cl
 from . import equilibrium
 from .parameters import Parameters, ParameterError
 from .results import SolverFailure  # noqa: F401  (re-exported)
-from .results import PROFILE_FIELDS, SwellingResult
+from .results import PROFILE_FIELDS, RunRecorder, SwellingResult
 from .timegrid import growth_rate as _growth_rate
-from .timegrid import time_grid_c
+from .timegrid import output_times, time_grid_c
 
 #: Bandwidths of the Jacobian in the interleaved ordering (lower, upper).
 BANDS = (3, 2)
@@ -371,20 +371,16 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     root = comm is None or comm.rank == 0
 
     prob = ReducedProblem(params, n_points, grading)
-    c = prob.c
     J0 = params.material.J0
-    unit = params.material.stress_unit
-    eq = equilibrium.solve(params)
+    run = RunRecorder(params, "fd", seconds_per_tau, equilibrium.solve(params).stretch)
 
     if profile_tau is None:
-        profile_tau = np.geomspace(max(grid[1], tau_end * 1e-6), tau_end, num.n_profiles)
+        profile_tau = output_times(grid, num.n_profiles)
     profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
     next_profile = 0
 
     x = prob.initial_state()
     F = prob.fluxes(x)                   # zero: uniform stress-free state
-    hist = {k: [] for k in ("tau", "stretch", "stress", "uptake", "flux", "osm", "pore")}
-    prof_tau, prof_data = [], []
     flux_integral = 0.0
     rejections: list = []               # (tau, dt, reason) of the first 20 failed attempts
     stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0,
@@ -393,34 +389,15 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
 
     def record(tau):
         lam, Js = prob.surface(x)
-        mix = float(cl.mu_mix(Js, c))
-        hist["tau"].append(tau)
-        hist["stretch"].append(lam)
-        hist["stress"].append(-float(cl.membrane_pressure(lam, c)) * unit + 0.0)
-        hist["uptake"].append(float(x[2 * prob.N - 1]) - J0)   # lambda_t(1)^3 - J0
-        hist["flux"].append(flux_integral)
-        hist["osm"].append(mix / c.n)
-        hist["pore"].append(-mix / c.n)     # mu = 0 at the surface: p = -mu_mix
+        run.record(tau, lam, Js, float(x[2 * prob.N - 1]) - J0,   # lambda_t(1)^3 - J0
+                   flux_integral)
 
     def snapshot(tau):
-        prof_tau.append(tau)
-        prof_data.append(prob.profiles(x))
+        run.snapshot(tau, prob.profiles(x))
 
     def make_result(complete: bool, message: str = "") -> SwellingResult:
-        tau_arr = np.array(hist["tau"])
-        pt = np.array(prof_tau)
-        profiles = {k: np.array([d[k] for d in prof_data]) for k in PROFILE_FIELDS}
-        return SwellingResult(
-            tau=tau_arr, time_s=tau_arr * seconds_per_tau, stretch=np.array(hist["stretch"]),
-            surface_stress_Pa=np.array(hist["stress"]), water_uptake=np.array(hist["uptake"]),
-            flux_integral=np.array(hist["flux"]),
-            surface_osmotic_normalised=np.array(hist["osm"]),
-            surface_pore_normalised=np.array(hist["pore"]),
-            rho=prob.rho, profile_tau=pt, profile_time_s=pt * seconds_per_tau,
-            profiles=profiles, solver="fd", time_scale=num.time_scale,
-            seconds_per_tau=seconds_per_tau, equilibrium_stretch=eq.stretch,
-            parameters=params.to_dict(), complete=complete, message=message,
-            stats=dict(stats, wall_s=_time.perf_counter() - wall0, rejections=rejections))
+        return run.result(prob.rho, complete, message, dict(
+            stats, wall_s=_time.perf_counter() - wall0, rejections=rejections))
 
     record(0.0)
     snapshot(0.0)
@@ -483,7 +460,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
             if bar is not None:
                 bar.update(1)
             while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
-                if not prof_tau or prof_tau[-1] != tau:
+                if not run.prof_tau or run.prof_tau[-1] != tau:
                     snapshot(tau)
                 next_profile += 1
     except (SolverFailure, KeyboardInterrupt) as exc:
@@ -496,7 +473,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     finally:
         if bar is not None:
             bar.close()
-    if prof_tau[-1] < tau:
+    if run.prof_tau[-1] < tau:
         snapshot(tau)
     res = make_result(True)
     if root and out_dir is not None:

@@ -44,3 +44,9 @@ def time_grid_c(tau_end: float, n_steps: int, c: float) -> np.ndarray:
 def time_grid(tau_end: float, n_steps: int, first_step: float) -> np.ndarray:
     """n_steps + 1 times from 0 to tau_end, the first step ``first_step``."""
     return time_grid_c(tau_end, n_steps, growth_rate(tau_end, n_steps, first_step))
+
+
+def output_times(grid: np.ndarray, n: int) -> np.ndarray:
+    """``n`` log-spaced output times from the first step (at least 1e-6 tau_end) to the end."""
+    tau_end = float(grid[-1])
+    return np.geomspace(max(grid[1], tau_end * 1e-6), tau_end, n)

@@ -25,8 +25,8 @@ from petsc4py import PETSc
 from .. import constitutive as cl
 from .. import equilibrium
 from ..parameters import Parameters
-from ..results import SolverFailure, SwellingResult  # noqa: F401 (re-exported)
-from ..timegrid import time_grid
+from ..results import RunRecorder, SolverFailure, SwellingResult  # noqa: F401 (re-exported)
+from ..timegrid import output_times, time_grid
 from . import compat
 from .problem import CENTRE, SURFACE, build
 
@@ -183,7 +183,7 @@ def _set_default_options(prefix: str, defaults: dict, overrides: dict | None) ->
 class _Post:
     """Surface scalars and radial profiles, compiled once."""
 
-    def __init__(self, prob, params: Parameters, comm):
+    def __init__(self, prob, params: Parameters, comm, surface_mu_dofs):
         self.comm = comm
         self.params = params
         geom, c = prob.geom, prob.c
@@ -201,8 +201,7 @@ class _Post:
         # variationally consistent inflow over a step: the solvent residual tested with the
         # surface basis function of mu (MODEL.md section 4; zero interior residuals make it exact)
         self.phi_b = fem.Function(prob.W)
-        dofs = _surface_mu_dofs(prob.W)
-        self.phi_b.x.array[dofs] = 1.0
+        self.phi_b.x.array[surface_mu_dofs] = 1.0
         self.f_step_inflow = compat.form(ufl.action(prob.residual_solvent, self.phi_b))
         # profiles interpolated into P1
         self.V1 = compat.scalar_space(prob.W.mesh, 1)
@@ -248,14 +247,6 @@ class _Post:
         return out
 
 
-def _surface_mu_dofs(W):
-    msh = W.mesh
-    fdim = msh.topology.dim - 1
-    from dolfinx import mesh as dmesh
-    facets = dmesh.locate_entities_boundary(msh, fdim, lambda x: np.isclose(x[0], 1.0))
-    return fem.locate_dofs_topological(W.sub(1), fdim, facets)
-
-
 def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
           out_dir: str | Path | None = None, progress: bool = False, comm=None,
           petsc_options: dict | None = None, xdmf: bool = True,
@@ -275,8 +266,9 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     # mu_b stays 0 (the bath); it differs from 0 only inside the Newton continuation of a
     # step that starts from a state with another surface value (the jump at t = 0+).
     mu_b = fem.Constant(msh, PETSc.ScalarType(0.0))
+    surface_mu_dofs = compat.sub_dofs(W, 1, fdim, tags.find(SURFACE))
     bcs = [compat.zero_bc(W, 0, compat.sub_dofs(W, 0, fdim, tags.find(CENTRE))),
-           compat.constant_bc(W, 1, compat.sub_dofs(W, 1, fdim, tags.find(SURFACE)), mu_b)]
+           compat.constant_bc(W, 1, surface_mu_dofs, mu_b)]
 
     # initial state: uniform J0, stress-free (MODEL.md section 4)
     c_num = cl.Coefficients.from_parameters(params)
@@ -303,19 +295,15 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     snes.setLineSearchPreCheck(guard)
     x = compat.petsc_vec(w)
 
-    post = _Post(prob, params, comm)
-    eq = equilibrium.solve(params)
-    unit = params.material.stress_unit
-    n_dim = params.n
+    post = _Post(prob, params, comm, surface_mu_dofs)
+    run = RunRecorder(params, "fem", seconds_per_tau, equilibrium.solve(params).stretch)
 
     grid = time_grid(tau_end, num.n_steps, num.first_step)
     if profile_tau is None:
-        profile_tau = np.geomspace(max(grid[1], tau_end * 1e-6), tau_end, num.n_profiles)
+        profile_tau = output_times(grid, num.n_profiles)
     profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
     next_profile = 0
 
-    hist = {k: [] for k in ("tau", "stretch", "stress", "uptake", "flux", "osm", "pore")}
-    prof_tau, prof_data = [], []
     flux_consistent = 0.0
     flux_pointwise = 0.0
 
@@ -332,15 +320,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     def record(tau):
         u_s, J_s = post.surface()
         lam = 1.0 + u_s
-        P_m = float(cl.membrane_pressure(lam, c_num))
-        hist["tau"].append(tau)
-        hist["stretch"].append(lam)
-        hist["stress"].append(-P_m * unit + 0.0)
-        hist["uptake"].append(lam**3 - J0)
-        hist["flux"].append(flux_consistent)
-        mix = float(cl.mu_mix(J_s, c_num))
-        hist["osm"].append(mix / n_dim)
-        hist["pore"].append(-mix / n_dim)  # mu = 0 at the surface: p = -mu_mix
+        run.record(tau, lam, J_s, lam**3 - J0, flux_consistent)
 
     last_snapshot = [-1.0]
 
@@ -348,8 +328,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
         last_snapshot[0] = tau
         data = post.profiles()
         if root:
-            prof_tau.append(tau)
-            prof_data.append(data)
+            run.snapshot(tau, data)
         if xdmf_file is not None:
             for f in post.funcs.values():
                 xdmf_file.write_function(f, tau * seconds_per_tau / 3600.0)
@@ -357,22 +336,9 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     def make_result(complete: bool, message: str = "") -> SwellingResult | None:
         if not root:
             return None
-        tau_arr = np.array(hist["tau"])
-        profiles = {k: np.array([d[k] for d in prof_data]) for k in (prof_data[0] if prof_data else {})}
-        return SwellingResult(
-            tau=tau_arr, time_s=tau_arr * seconds_per_tau, stretch=np.array(hist["stretch"]),
-            surface_stress_Pa=np.array(hist["stress"]), water_uptake=np.array(hist["uptake"]),
-            flux_integral=np.array(hist["flux"]),
-            surface_osmotic_normalised=np.array(hist["osm"]),
-            surface_pore_normalised=np.array(hist["pore"]),
-            rho=post.rho, profile_tau=np.array(prof_tau),
-            profile_time_s=np.array(prof_tau) * seconds_per_tau, profiles=profiles,
-            solver="fem", time_scale=num.time_scale, seconds_per_tau=seconds_per_tau,
-            equilibrium_stretch=eq.stretch, parameters=params.to_dict(), complete=complete,
-            message=message, stats=dict(stats, wall_s=_time.perf_counter() - wall0,
-                                        newton_step_halvings=guard.halvings,
-                                        flux_integral_pointwise=flux_pointwise,
-                                        mpi_size=comm.size))
+        return run.result(post.rho, complete, message, dict(
+            stats, wall_s=_time.perf_counter() - wall0, newton_step_halvings=guard.halvings,
+            flux_integral_pointwise=flux_pointwise, mpi_size=comm.size))
 
     stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0}
     record(0.0)
@@ -429,7 +395,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
                 bar.update(1)
             if tau < target * (1 - 1e-14):
                 continue  # first step merged with the next one (see above)
-            stats.setdefault("first_step", hist["tau"][1])
+            stats.setdefault("first_step", run.hist["tau"][1])
             while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
                 snapshot(tau)
                 next_profile += 1
