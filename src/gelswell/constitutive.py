@@ -19,12 +19,17 @@ import numpy as np
 
 
 # ---------------------------------------------------------------- backend ----
+_UFL_EXPR: type | None = None
+
+
 def _is_ufl(*xs: Any) -> bool:
-    try:
-        from ufl.core.expr import Expr
-    except ImportError:  # pragma: no cover - ufl always present with dolfinx
-        return False
-    return any(isinstance(x, Expr) for x in xs)
+    global _UFL_EXPR
+    if _UFL_EXPR is None:  # import once: this is called for every constitutive evaluation
+        try:
+            from ufl.core.expr import Expr as _UFL_EXPR
+        except ImportError:  # pragma: no cover - ufl always present with dolfinx
+            return False
+    return any(isinstance(x, _UFL_EXPR) for x in xs)
 
 
 class _NumpyOps:

@@ -976,31 +976,25 @@ def add_cli(subparsers) -> None:
     q._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
+def _modulus_or_ratio(kind: str, modulus, ratio, K) -> float:
+    """The ratio to the bulk modulus from ``--KIND-modulus`` (Pa, needs K) or ``--KIND-ratio``."""
+    if modulus is not None and ratio is not None:
+        raise ParameterError(f"give --{kind}-modulus or --{kind}-ratio, not both.")
+    if modulus is not None:
+        if K is None:
+            raise ParameterError(f"--{kind}-modulus (Pa) needs --bulk-modulus (Pa); or give "
+                                 f"--{kind}-ratio.")
+        return _check_non_negative(f"--{kind}-modulus", modulus) / K
+    return _check_non_negative(f"--{kind}-ratio", 0.0 if ratio is None else ratio)
+
+
 def _moduli_ratios(args) -> tuple[float, float, float | None]:
     """(shear ratio, membrane ratio, bulk modulus) from the CLI options."""
     K = args.bulk_modulus
     if K is not None:
         K = _check_positive("--bulk-modulus", K, " Pa")
-    if args.shear_modulus is not None and args.shear_ratio is not None:
-        raise ParameterError("give --shear-modulus or --shear-ratio, not both.")
-    if args.shear_modulus is not None:
-        if K is None:
-            raise ParameterError("--shear-modulus (Pa) needs --bulk-modulus (Pa); or give "
-                                 "--shear-ratio.")
-        s = _check_non_negative("--shear-modulus", args.shear_modulus) / K
-    else:
-        s = _check_non_negative("--shear-ratio", 0.0 if args.shear_ratio is None
-                                else args.shear_ratio)
-    if args.membrane_modulus is not None and args.membrane_ratio is not None:
-        raise ParameterError("give --membrane-modulus or --membrane-ratio, not both.")
-    if args.membrane_modulus is not None:
-        if K is None:
-            raise ParameterError("--membrane-modulus (Pa) needs --bulk-modulus (Pa); or give "
-                                 "--membrane-ratio.")
-        e = _check_non_negative("--membrane-modulus", args.membrane_modulus) / K
-    else:
-        e = _check_non_negative("--membrane-ratio", 0.0 if args.membrane_ratio is None
-                                else args.membrane_ratio)
+    s = _modulus_or_ratio("shear", args.shear_modulus, args.shear_ratio, K)
+    e = _modulus_or_ratio("membrane", args.membrane_modulus, args.membrane_ratio, K)
     return s, e, K
 
 

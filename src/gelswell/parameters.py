@@ -366,11 +366,6 @@ def load(preset_name: str | None = "free", config: str | Path | None = None,
     return _apply(base, values, name=name)
 
 
-def default_t_end_hours(params: Parameters) -> float:
-    """The paper's window: 20 h (MODEL.md section 9)."""
-    return 20.0
-
-
 __all__ = [
     "K_B", "Material", "Geometry", "Membrane", "Numerics", "Parameters", "ParameterError",
     "PRESETS", "PAPER_CASES", "preset", "load", "read_toml", "parse_set", "split_key",

@@ -15,8 +15,6 @@ class Sphere1D:
     """Spherically symmetric kinematics: F = diag(1 + u', 1 + u/rho, 1 + u/rho)."""
 
     name = "sphere"
-    #: volume of the reference body per a^3 divided by the weight integral (4 pi / (4 pi / 3))
-    volume_factor = 3.0
 
     def __init__(self, msh):
         self.msh = msh
