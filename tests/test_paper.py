@@ -32,7 +32,7 @@ def test_figure_files(paper_dir, name, ext):
 def test_tables_and_case_outputs(paper_dir):
     assert (paper_dir / "paper_table.md").read_text().startswith("| quantity |")
     assert (paper_dir / "paper_table.csv").is_file()
-    for case in PAPER_CASES:
+    for case in PAPER_CASES + figures.CONSTANT_CHI_CASES:
         for f in ("history.csv", "profiles.npz", "summary.json"):
             assert (paper_dir / case / f).is_file()
 
@@ -40,7 +40,9 @@ def test_tables_and_case_outputs(paper_dir):
 def test_figures_rebuild_from_saved_outputs(paper_dir, tmp_path):
     results = figures.load_cases(paper_dir)
     paths = figures.make_figures(results, tmp_path)
-    assert len(paths) == len(figures.FIGURES) * len(figures.FORMATS)
+    assert len(paths) == len(figures.CASE_FIGURES) * len(figures.FORMATS)
+    cchi = figures.load_cases(paper_dir, figures.CONSTANT_CHI_CASES)
+    assert len(figures.fig8(results, cchi, figures.tf_fits(results), tmp_path)) == 2
 
 
 @pytest.mark.parametrize("case", PAPER_CASES)
@@ -112,3 +114,45 @@ def test_power_law_fit_recovers_a_known_exponent():
     fit = figures.power_law_fit(res)
     assert fit["n_points"] > 5
     assert fit["exponent"] == pytest.approx(0.5, abs=0.03)
+
+
+@pytest.mark.parametrize("case", PAPER_CASES)
+def test_constant_chi_resembles_the_full_model(table, case):
+    """Paper section 7.1: chi1 = 0, alpha = 220 'closely resembles' the full model."""
+    cc = f"{case}-constant-chi"
+    root = table[f"final_stretch_root:{cc}"]["computed"]
+    assert root == pytest.approx(equilibrium.solve(preset(cc)).stretch, rel=1e-12)
+    assert root == pytest.approx(table[f"final_stretch_root:{case}"]["computed"], rel=0.01)
+    lam = table[f"final_stretch_transient:{cc}"]["computed"]
+    assert lam == pytest.approx(table[f"final_stretch_transient:{case}"]["computed"], rel=0.01)
+    assert lam < root
+
+
+def test_tf_fits_follow_the_full_model(table, paper_dir):
+    """Paper section 7.2: with the radii given, the TF model fits the kinetics.  The fitted D
+    of the free case is near the half-time estimate of the series (D t_half / a^2 = 0.0305,
+    the root of (6/pi^2) sum n^-2 exp(-n^2 pi^2 x) = 1/2; the nonlinear curve has another
+    shape, so only to 25 %: a check of the units and of the final-size sphere), and the curve
+    drawn in Fig. 8 (exact modes) is the fitted one and matches the numerical TF solver."""
+    import math
+    from scipy.optimize import brentq
+    assert table["tf_rms_residual:free"]["computed"] < 0.03
+    for case in ("membrane-1.14MPa", "membrane-2.24MPa"):
+        assert table[f"tf_rms_residual:{case}"]["computed"] < 0.005
+        assert table[f"tf_beta:{case}"]["computed"] > 0          # a membrane stiffens
+    series = lambda x: 6 / math.pi**2 * sum(math.exp(-n * n * math.pi**2 * x) / n**2  # noqa
+                                            for n in range(1, 200)) - 0.5
+    x_half = brentq(series, 1e-4, 1.0)
+    assert x_half == pytest.approx(0.0305, abs=5e-4)
+    res = figures.load_cases(paper_dir, ("free",))["free"]
+    fit = figures.tf_fit(res)
+    assert table["tf_D:free"]["computed"] == pytest.approx(fit.D, rel=1e-9)
+    lam_eq = res.equilibrium_stretch
+    t_half = res.time_to_fraction(0.5, final=lam_eq)
+    D_half = x_half * fit.final_radius**2 / t_half
+    assert fit.D == pytest.approx(D_half, rel=0.25)
+    drawn = figures.tf_stretch(fit, fit.time_s, figures._dry_radius(res))
+    lam0 = res.stretch[0]
+    assert drawn / lam0 == pytest.approx(fit.fitted_stretch, rel=1e-12)
+    numerical = fit.history().stretch_at(fit.time_s)
+    assert numerical == pytest.approx(fit.fitted_stretch, rel=2e-5)

@@ -1,10 +1,13 @@
-"""The paper's Figs. 3-6 and its table of reported numbers: ``gelswell paper``.
+"""The paper's Figs. 3-8 and its table of reported numbers: ``gelswell paper``.
 
     gelswell paper [--out DIR] [--quick]
 
-runs the paper's three cases (:data:`gelswell.parameters.PAPER_CASES`) with the FEM solver to
-20 h under the paper's time scale (MODEL.md section 7), saves each case's outputs
-(``DIR/CASE/history.csv``, ``profiles.npz``, ``summary.json``), draws ``fig3`` ... ``fig6``
+runs the paper's three cases (:data:`gelswell.parameters.PAPER_CASES`) and their constant-chi
+variants (:data:`CONSTANT_CHI_CASES`: chi1 = 0, alpha = 220, paper section 7.1) with the FEM
+solver to 20 h under the paper's time scale (MODEL.md section 7), saves each case's outputs
+(``DIR/CASE/history.csv``, ``profiles.npz``, ``summary.json``), fits the Tanaka-Fillmore
+linear model to the three full-model histories (:func:`tf_fits`, paper section 7.2), runs the
+parametric study of Fig. 7 (:func:`gelswell.sweep.paper_fig7`), draws ``fig3`` ... ``fig8``
 (PNG and PDF) and writes ``paper_table.md`` / ``paper_table.csv``: every number the paper
 reports (MODEL.md section 9) next to the computed one.
 
@@ -12,7 +15,9 @@ The figures can be rebuilt from saved outputs without re-running the solver::
 
     from gelswell import figures
     results = figures.load_cases("results/paper")
-    figures.make_figures(results, "results/paper")
+    figures.make_figures(results, "results/paper")          # Figs. 3-6
+    cchi = figures.load_cases("results/paper", figures.CONSTANT_CHI_CASES)
+    figures.fig8(results, cchi, figures.tf_fits(results), Path("results/paper"))
 
 Sign convention: the pore pressure here is ``p = mu - mu_mix``, positive in compression; the
 paper plots the same quantity with the opposite sign (about -1.25 MPa in the constrained gel).
@@ -59,7 +64,18 @@ FIT_WINDOW_TEXT = (f"early-time window: from the first time at which lambda-1 ex
 CLIP_BEFORE_H = 1e-2
 #: Fig. 6c: the fitted power laws are drawn this factor above the curves.
 FIT_SHIFT = 1.6
-FIGURES = ("fig3", "fig4", "fig5", "fig6")
+#: Fig. 8: the constant-chi variants of the paper's cases (paper section 7.1).
+CONSTANT_CHI_CASES = tuple(f"{c}-constant-chi" for c in PAPER_CASES)
+#: Fig. 8: the TF model is fitted at this many equally spaced times over the run (including
+#: t = 0), like a measured curve, with relative (log) residuals.
+TF_FIT_POINTS = 81
+#: Fig. 8: the "known final radius" given to the TF fit: ``"root"`` (default; the exact
+#: equilibrium of the full model) or ``"last"`` (the last computed radius, as an
+#: experimentalist would take the last measurement).
+TF_FINAL_RADIUS = "root"
+FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig8")
+#: Figures drawn by :func:`make_figures` from the three paper cases alone.
+CASE_FIGURES = ("fig3", "fig4", "fig5", "fig6")
 FORMATS = ("png", "pdf")
 
 
@@ -128,10 +144,55 @@ def _equilibria(results: Mapping[str, SwellingResult]):
     """Exact final states of the cases (the root does not depend on the numerics)."""
     from . import equilibrium
     for name in results:
-        if name not in PAPER_CASES:
+        if name not in PAPER_CASES + CONSTANT_CHI_CASES:
             raise ParameterError(f"unknown case {name!r}: the paper table needs one of "
-                                 + ", ".join(PAPER_CASES) + ".")
+                                 + ", ".join(PAPER_CASES + CONSTANT_CHI_CASES) + ".")
     return {name: equilibrium.solve(preset(name)) for name in results}
+
+
+def _dry_radius(res: SwellingResult) -> float:
+    a = res.parameters.get("geometry.a") if res.parameters else None
+    return float(a) if a is not None else preset("free").geometry.a
+
+
+def tf_fit(res: SwellingResult, *, final_radius: str = TF_FINAL_RADIUS,
+           n_points: int = TF_FIT_POINTS):
+    """Fit the Tanaka-Fillmore model (:func:`gelswell.linear.fit_tf`) to a surface history.
+
+    As in the paper (section 7.2) the initial and final radii are given: the initial radius is
+    the computed one at t = 0 (``a_dry lambda(0)``, lambda(0) = J0^(1/3)), the final one the
+    equilibrium root (``final_radius="root"``) or the last computed radius (``"last"``).
+    The history is sampled at ``n_points`` equally spaced times (t = 0 included), like a
+    measured curve; residuals are relative (log).  A membrane case fits ``D`` and the
+    membrane number ``E_m/K``; a free case ``D`` alone.  Lengths in m, ``D`` in m^2/s (the
+    TF ``D`` lives on the final-size sphere: it is not the nonlinear ``D(J)``).
+    """
+    from . import linear
+    if final_radius not in ("root", "last"):
+        raise ParameterError(f"unknown final radius {final_radius!r}: choose 'root' or 'last'.")
+    a_dry = _dry_radius(res)
+    lam0 = float(res.stretch[0])
+    lam_f = (res.equilibrium_stretch if final_radius == "root"
+             and math.isfinite(res.equilibrium_stretch) else float(res.stretch[-1]))
+    t = np.linspace(0.0, float(res.time_s[-1]), n_points)
+    lam = res.stretch_at(t)
+    constrained = res.parameters.get("membrane.law", "none") != "none"
+    return linear.fit_tf(t, lam / lam0, initial_radius=a_dry * lam0,
+                         final_radius=a_dry * lam_f, constrained=constrained)
+
+
+def tf_fits(results: Mapping[str, SwellingResult], **kwargs) -> dict:
+    """:func:`tf_fit` of every case."""
+    return {name: tf_fit(res, **kwargs) for name, res in results.items()}
+
+
+def tf_stretch(fit, time_s, dry_radius: float) -> np.ndarray:
+    """The fitted TF surface radius over ``dry_radius`` at ``time_s`` (exact modes)."""
+    from . import linear
+    a0, a = fit.initial_radius, fit.final_radius
+    modes = linear.surface_modes(fit.beta, linear.fit_n_modes(fit.beta))
+    v = modes(fit.D * np.asarray(time_s, dtype=float) / a**2)
+    return (a + (a - a0) * v) / dry_radius
 
 
 def _rel(computed: float, paper: float) -> float:
@@ -140,17 +201,31 @@ def _rel(computed: float, paper: float) -> float:
     return (computed - paper) / abs(paper)
 
 
-def paper_table(results: Mapping[str, SwellingResult]) -> list[dict]:
-    """Rows ``key, quantity, case, unit, paper, computed, rel_diff, comment``."""
+def _row(key, quantity, case, unit, paper, computed, comment="") -> dict:
+    return dict(key=key, quantity=quantity, case=case, unit=unit, paper=paper,
+                computed=float(computed), rel_diff=_rel(float(computed), paper),
+                comment=comment)
+
+
+#: The paper's final stretches (MODEL.md section 9; 1.14 MPa read off its Fig. 6a).
+PAPER_STRETCH = {"free": 3.18, "membrane-1.14MPa": 1.64, "membrane-2.24MPa": 1.56}
+
+
+def paper_table(results: Mapping[str, SwellingResult],
+                constant_chi: Mapping[str, SwellingResult] | None = None,
+                tf: Mapping | None = None, extra_rows=()) -> list[dict]:
+    """Rows ``key, quantity, case, unit, paper, computed, rel_diff, comment``.
+
+    ``results``: the paper's cases; ``constant_chi``: their constant-chi variants (keys of
+    :data:`CONSTANT_CHI_CASES`); ``tf``: :func:`tf_fits` of ``results``; ``extra_rows``:
+    rows made elsewhere (Fig. 7), appended as they are."""
     eq = _equilibria(results)
     rows: list[dict] = []
 
     def add(key, quantity, case, unit, paper, computed, comment=""):
-        rows.append(dict(key=key, quantity=quantity, case=case, unit=unit,
-                         paper=paper, computed=float(computed),
-                         rel_diff=_rel(float(computed), paper), comment=comment))
+        rows.append(_row(key, quantity, case, unit, paper, computed, comment))
 
-    paper_stretch = {"free": 3.18, "membrane-1.14MPa": 1.64, "membrane-2.24MPa": 1.56}
+    paper_stretch = PAPER_STRETCH
     for name, res in results.items():
         lam20, lam_eq = res.final_stretch, eq[name].stretch
         t_end = res.time_h[-1]
@@ -222,6 +297,61 @@ def paper_table(results: Mapping[str, SwellingResult]) -> list[dict]:
                 "free/membrane-2.24MPa", "-", 2.0, ratio,
                 "paper: 'about twice' (3.18/1.56 = 2.04 at the end); each case has its own "
                 "time unit a^2/D(J_inf)")
+    if constant_chi:
+        rows += constant_chi_rows(results, constant_chi)
+    if tf:
+        rows += tf_rows(results, tf)
+    rows += list(extra_rows)
+    return rows
+
+
+def constant_chi_rows(results: Mapping[str, SwellingResult],
+                      constant_chi: Mapping[str, SwellingResult]) -> list[dict]:
+    """Final stretches of the constant-chi variants (paper section 7.1: chi1 = 0, alpha = 220,
+    'closely resembles' the full model; the paper's values are its measured final sizes)."""
+    from . import equilibrium
+    eq = _equilibria(constant_chi)
+    rows = []
+    for name, res in constant_chi.items():
+        base = name[:-len("-constant-chi")]
+        ref = results.get(base)
+        lam = res.final_stretch
+        cmt = ""
+        if ref is not None:
+            cmt = (f"full model (chi1 = 0.04, alpha = 300) at {ref.time_h[-1]:.3g} h: "
+                   f"{ref.final_stretch:.4f} ({(lam - ref.final_stretch) / ref.final_stretch:+.2%})")
+        rows.append(_row(f"final_stretch_transient:{name}",
+                         f"surface stretch at {res.time_h[-1]:.3g} h (constant chi, FEM)",
+                         name, "-", PAPER_STRETCH.get(base), lam, cmt))
+        root_ref = equilibrium.solve(preset(base)).stretch
+        rows.append(_row(f"final_stretch_root:{name}", "equilibrium stretch (constant chi, root)",
+                         name, "-", PAPER_STRETCH.get(base), eq[name].stretch,
+                         f"full-model root {root_ref:.4f} "
+                         f"({(eq[name].stretch - root_ref) / root_ref:+.2%})"))
+    return rows
+
+
+def tf_rows(results: Mapping[str, SwellingResult], tf: Mapping) -> list[dict]:
+    """The TF fits of Fig. 8: fitted D (with standard error), the membrane number beta, and the
+    fit residuals.  The paper gives no values (its Fig. 8 shows the curves only)."""
+    rows = []
+    for name, fit in tf.items():
+        res = results.get(name)
+        rms = math.sqrt(fit.rss / fit.n_points)
+        max_rel = float(np.max(np.abs(fit.fitted_stretch / fit.stretch - 1.0)))
+        cmt = (f"+- {fit.D_stderr:.2e} (1 s.e.); fitted to the FEM history at {fit.n_points} "
+               f"equal times, radii a0 = {fit.initial_radius * 1e3:.4g} mm, "
+               f"a = {fit.final_radius * 1e3:.4g} mm given")
+        rows.append(_row(f"tf_D:{name}", "TF fitted diffusivity D (final-size sphere)", name,
+                         "m^2/s", None, fit.D, cmt))
+        if fit.constrained:
+            rows.append(_row(f"tf_beta:{name}", "TF fitted surface number beta = E_m a/(K a0)",
+                             name, "-", None, fit.beta,
+                             f"+- {fit.beta_stderr:.2g} (1 s.e.), shear neglected; "
+                             f"corr(D, E_m) = {fit.correlation:.3f}"))
+        rows.append(_row(f"tf_rms_residual:{name}", "TF fit: rms relative residual", name, "-",
+                         None, rms, f"max of abs(model/FEM - 1) = {max_rel:.2e}"
+                         + ("" if res is None else f" over 0-{res.time_h[-1]:.3g} h")))
     return rows
 
 
@@ -528,8 +658,46 @@ def fig6(results, out: Path, *, show_fit_window: bool = True) -> list[Path]:
     return _save(fig, out, "fig6")
 
 
+def fig8(results: Mapping[str, SwellingResult], constant_chi: Mapping[str, SwellingResult],
+         tf: Mapping, out: Path) -> list[Path]:
+    """Fig. 8: full model (reference), constant chi (chi1 = 0, alpha = 220) and the TF fits."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 3.9), constrained_layout=True)
+    ax, bx = axes
+    for c, res in results.items():
+        col = CASE_COLORS.get(c, "k")
+        t = np.asarray(res.time_s)
+        ax.plot(res.time_h, res.stretch, color=col, lw=1.6, label=f"{CASE_LABELS[c]}: full model")
+        cc = constant_chi.get(f"{c}-constant-chi")
+        if cc is not None:
+            ax.plot(cc.time_h, cc.stretch, color=col, ls=":", lw=1.6, label=r"constant $\chi$")
+            bx.plot(res.time_h, cc.stretch_at(t) / res.stretch - 1.0, color=col, ls=":")
+        fit = tf.get(c)
+        if fit is not None:
+            lam_tf = tf_stretch(fit, t, _dry_radius(res))
+            lab = f"TF fit: D = {fit.D:.3g} $\\pm$ {fit.D_stderr:.1g} m$^2$/s"
+            if fit.constrained:
+                lab += f", $\\beta$ = {fit.beta:.3g}"
+            ax.plot(res.time_h, lam_tf, color=col, ls="--", lw=1.2, label=lab)
+            bx.plot(res.time_h, lam_tf / res.stretch - 1.0, color=col, ls="--")
+    ax.set_xlabel("time t (h)")
+    ax.set_ylabel(r"surface stretch $\lambda = a(t)/a_{\rm dry}$")
+    ax.set_title("(a) full model (solid), constant $\\chi$ (dotted), Tanaka-Fillmore (dashed)")
+    ax.legend(fontsize=6, loc="center right", bbox_to_anchor=(1.0, 0.62))
+    bx.axhline(0.0, color="0.5", lw=0.8)
+    bx.set_xlabel("time t (h)")
+    bx.set_ylabel(r"$\lambda / \lambda_{\rm full} - 1$")
+    bx.set_title("(b) relative difference to the full model")
+    bx.plot([], [], color="k", ls=":", label=r"constant $\chi$ ($\chi_1$ = 0, $\alpha$ = 220)")
+    bx.plot([], [], color="k", ls="--", label="TF fit (radii given, D and $\\beta$ fitted)")
+    bx.legend(fontsize=7)
+    fig.suptitle("Fig. 8: constant-$\\chi$ model and linear Tanaka-Fillmore fits against the "
+                 "full model (chi1 = 0.04, alpha = 300)")
+    return _save(fig, out, "fig8")
+
+
 def make_figures(results: Mapping[str, SwellingResult], out: str | Path) -> list[Path]:
-    """Draw Figs. 3-6 (PNG + PDF) into ``out``."""
+    """Draw Figs. 3-6 (PNG + PDF) into ``out`` (Fig. 8: :func:`fig8`)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -539,15 +707,24 @@ def make_figures(results: Mapping[str, SwellingResult], out: str | Path) -> list
 
 
 def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
-               progress: bool = True) -> dict:
-    """Run the three cases, save them, draw the figures, write the table."""
+               progress: bool = True, fig7: bool = True) -> dict:
+    """Run the three cases and their constant-chi variants, save them, fit the TF model, run
+    the parametric study (``fig7``), draw the figures, write the table."""
     out = Path(out)
     results = run_cases(out, quick=quick, progress=progress)
-    paths = []
+    cchi = run_cases(out, quick=quick, progress=progress, cases=CONSTANT_CHI_CASES)
+    paths, extra = [], []
+    if fig7:
+        from .sweep import paper_fig7
+        made7 = paper_fig7(out, quick=quick, progress=progress)
+        paths += list(made7.get("paths", []))
+        extra = list(made7.get("rows", []))
+    tf = {}
     if _is_root():
-        paths = make_figures(results, out)
-        paths += list(write_table(paper_table(results), out))
-    return dict(results=results, paths=paths)
+        tf = tf_fits(results)
+        paths = make_figures(results, out) + paths + fig8(results, cchi, tf, out)
+        paths += list(write_table(paper_table(results, cchi, tf, extra), out))
+    return dict(results=results, constant_chi=cchi, tf=tf, paths=paths)
 
 
 # ----------------------------------------------------------------------- CLI ----
@@ -558,7 +735,8 @@ def cmd_paper(args) -> int:
         raise ParameterError(f"--out {str(out)!r} exists and is not a folder.")
     t0 = time.perf_counter()
     try:
-        made = make_paper(out, quick=args.quick, progress=not args.quiet)
+        made = make_paper(out, quick=args.quick, progress=not args.quiet,
+                          fig7=not args.no_fig7)
     except SolverFailure as exc:
         if _is_root():
             sys.stderr.write(f"gelswell paper: {exc}\n")
@@ -573,13 +751,16 @@ def cmd_paper(args) -> int:
 def add_cli(subparsers) -> None:
     """Register ``gelswell paper`` (called by :mod:`gelswell.cli`)."""
     q = subparsers.add_parser(
-        "paper", help="reproduce the paper's Figs. 3-6 and its numbers",
-        description="Run the paper's three cases (free, G_m = 1.14 and 2.24 MPa) with the FEM "
-        "solver to 20 h (paper time scale), save each case into DIR/CASE, draw fig3-fig6 "
-        "(PNG and PDF) and write paper_table.md / paper_table.csv.")
+        "paper", help="reproduce the paper's Figs. 3-8 and its numbers",
+        description="Run the paper's three cases (free, G_m = 1.14 and 2.24 MPa) and their "
+        "constant-chi variants with the FEM solver to 20 h (paper time scale), save each case "
+        "into DIR/CASE, fit the Tanaka-Fillmore model, run the parametric study (Fig. 7), "
+        "draw fig3-fig8 (PNG and PDF) and write paper_table.md / paper_table.csv.")
     q.add_argument("--out", default=str(Path("results") / "paper"), metavar="DIR",
                    help="output folder (default results/paper)")
     q.add_argument("--quick", action="store_true",
                    help="reduced resolution (n_elements=120, n_steps=120): well under a minute")
     q.add_argument("--quiet", action="store_true", help="no progress output")
+    q.add_argument("--no-fig7", action="store_true",
+                   help="skip Fig. 7 (the parametric study) and its table rows")
     q.set_defaults(func=cmd_paper)
