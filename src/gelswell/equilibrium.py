@@ -57,7 +57,7 @@ def equilibrium_stretch(c: cl.Coefficients, lam_max: float = 1e3) -> float:
     lam_lo = (1.0 + 1e-14) ** (1.0 / 3.0)
     grid = np.concatenate([[lam_lo], np.geomspace(1.0 + 1e-9, lam_max, 4000)])
     with np.errstate(all="ignore"):
-        vals = np.array([residual(x, c) for x in grid])
+        vals = np.asarray(residual(grid, c), dtype=float)   # vectorised scan: ~1 ms
     sign_change = np.nonzero((vals[:-1] < 0) & (vals[1:] >= 0))[0]
     if sign_change.size == 0:
         raise EquilibriumError(
