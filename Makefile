@@ -35,6 +35,7 @@ bench: setup
 	$(PY) benchmarks/bench_fem.py
 	$(PY) benchmarks/bench_fd.py
 	$(PY) benchmarks/cross_fem_fd.py
+	$(PY) benchmarks/bench_sweep.py
 
 clean:
 	rm -rf .venv results src/*.egg-info

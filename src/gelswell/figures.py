@@ -73,7 +73,7 @@ TF_FIT_POINTS = 81
 #: equilibrium of the full model) or ``"last"`` (the last computed radius, as an
 #: experimentalist would take the last measurement).
 TF_FINAL_RADIUS = "root"
-FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig8")
+FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
 #: Figures drawn by :func:`make_figures` from the three paper cases alone.
 CASE_FIGURES = ("fig3", "fig4", "fig5", "fig6")
 FORMATS = ("png", "pdf")
@@ -707,7 +707,7 @@ def make_figures(results: Mapping[str, SwellingResult], out: str | Path) -> list
 
 
 def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
-               progress: bool = True, fig7: bool = True) -> dict:
+               progress: bool = True, fig7: bool = True, jobs: int = 1) -> dict:
     """Run the three cases and their constant-chi variants, save them, fit the TF model, run
     the parametric study (``fig7``), draw the figures, write the table."""
     out = Path(out)
@@ -716,7 +716,7 @@ def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
     paths, extra = [], []
     if fig7:
         from .sweep import paper_fig7
-        made7 = paper_fig7(out, quick=quick, progress=progress)
+        made7 = paper_fig7(out, quick=quick, progress=progress, jobs=jobs)
         paths += list(made7.get("paths", []))
         extra = list(made7.get("rows", []))
     tf = {}
@@ -736,7 +736,7 @@ def cmd_paper(args) -> int:
     t0 = time.perf_counter()
     try:
         made = make_paper(out, quick=args.quick, progress=not args.quiet,
-                          fig7=not args.no_fig7)
+                          fig7=not args.no_fig7, jobs=args.jobs)
     except SolverFailure as exc:
         if _is_root():
             sys.stderr.write(f"gelswell paper: {exc}\n")
@@ -761,6 +761,8 @@ def add_cli(subparsers) -> None:
     q.add_argument("--quick", action="store_true",
                    help="reduced resolution (n_elements=120, n_steps=120): well under a minute")
     q.add_argument("--quiet", action="store_true", help="no progress output")
+    q.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="processes for the Fig. 7 cases (default 1)")
     q.add_argument("--no-fig7", action="store_true",
                    help="skip Fig. 7 (the parametric study) and its table rows")
     q.set_defaults(func=cmd_paper)

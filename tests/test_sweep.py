@@ -1,0 +1,284 @@
+"""Parameter sweeps (gelswell.sweep): parallel runs give the same sweep.csv, the cache survives
+a killed run, failures are rows, transient final values equal the exact roots, the fitted G_m
+exponents equal an independent computation, and bad input is refused before anything runs."""
+from __future__ import annotations
+
+import json
+import math
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+from scipy.optimize import brentq
+
+import gelswell.fem.solver  # noqa: F401  (PETSc initialised on every rank, collectively)
+from gelswell import sweep
+from gelswell.cli import main
+from gelswell.parameters import K_B, preset
+
+KEY = "membrane.G_m"
+GM = [1e5, 1e6, 3e6, 1e7]
+#: cheap transient runs (the geometric grid to 200 h with 60 steps instead of 240)
+FAST = {"numerics.n_steps": 60}
+
+
+def membrane(**values):
+    return preset("membrane-2.24MPa").with_values({**FAST, **values})
+
+
+def run_cli(argv, capsys):
+    try:
+        rc = main(list(argv))
+    except SystemExit as exc:  # argparse usage errors
+        rc = exc.code
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def finished_cases(cases: Path) -> dict[str, int]:
+    """Finished case folders (not the hidden temporary ones) -> mtime of their summary."""
+    return {d.name: (d / "summary.json").stat().st_mtime_ns
+            for d in cases.iterdir() if not d.name.startswith(".") and (d / "case.json").exists()}
+
+
+# ----------------------------------------------------------- parallel modes ----
+def test_serial_and_jobs2_give_identical_csv(tmp_path):
+    a = sweep.run_sweep(membrane(), KEY, GM, solver="fd", out=tmp_path / "serial",
+                        comm=MPI.COMM_SELF)
+    b = sweep.run_sweep(membrane(), KEY, GM, solver="fd", out=tmp_path / "jobs2", jobs=2,
+                        comm=MPI.COMM_SELF, plots=False)
+    assert a.ok and b.ok and a.computed == b.computed == len(GM)
+    assert len({r["pid"] for r in b.rows}) == 2        # two processes really shared the cases
+    csv_a = (tmp_path / "serial" / "sweep.csv").read_bytes()
+    assert csv_a == (tmp_path / "jobs2" / "sweep.csv").read_bytes()
+    rows = sweep.read_csv(tmp_path / "serial" / "sweep.csv")
+    assert tuple(rows[0]) == sweep.csv_columns(KEY)
+    assert [float(r[KEY]) for r in rows] == GM              # in the order of the values
+    for r in rows:
+        assert not Path(r["path"]).is_absolute()
+        summ = json.loads((tmp_path / "serial" / r["path"] / "summary.json").read_text())
+        assert float(r["final_stretch"]) == summ["final_stretch"]
+        assert float(r["time_to_95pct_h"]) == summ["time_to_95pct_h"]
+        # against the exact root (independent of the transient solver)
+        assert abs(float(r["final_stretch"]) / float(r["equilibrium_stretch"]) - 1) < 1e-5
+        assert r["status"] == "ok" and r["message"] == ""
+    for name in ("sweep_kinetics", "sweep_final"):
+        for ext in ("png", "pdf"):
+            assert (tmp_path / "serial" / f"{name}.{ext}").stat().st_size > 1000
+    info = json.loads((tmp_path / "jobs2" / "sweep.json").read_text())
+    assert info["jobs"] == 2 and info["computed"] == len(GM)
+    # a rerun loads every case and writes the same bytes
+    c = sweep.run_sweep(membrane(), KEY, GM, solver="fd", out=tmp_path / "serial",
+                        comm=MPI.COMM_SELF, plots=False)
+    assert c.reused == len(GM) and c.computed == 0
+    assert (tmp_path / "serial" / "sweep.csv").read_bytes() == csv_a
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(MPI.COMM_WORLD.size < 2, reason="needs mpirun -n 2")
+def test_mpi_sweep_equals_serial(tmp_path_factory):
+    world = MPI.COMM_WORLD
+    root = world.rank == 0
+    d = Path(world.bcast(str(tmp_path_factory.mktemp("sweep-mpi")) if root else None))
+    if root:   # the serial reference: FEM (the main solver), every case on COMM_SELF
+        serial = sweep.run_sweep(membrane(), KEY, GM[:3], solver="fem", out=d / "serial",
+                                 comm=MPI.COMM_SELF, plots=False)
+        assert serial.ok
+    world.barrier()
+    par = sweep.run_sweep(membrane(), KEY, GM[:3], solver="fem", out=d / "mpi", comm=world)
+    assert par.ok and len(par.rows) == 3            # every rank gets the rows
+    if root:
+        assert (d / "mpi" / "sweep.csv").read_bytes() == (d / "serial" / "sweep.csv").read_bytes()
+        assert len({r["pid"] for r in par.rows}) == world.size
+        assert (d / "mpi" / "sweep_final.png").exists()
+    with pytest.raises(sweep.ParameterError, match="cannot be combined"):
+        sweep.run_sweep(membrane(), KEY, GM[:2], solver="fd", out=d / "no", comm=world, jobs=2)
+
+
+# -------------------------------------------------------------------- cache ----
+def test_killed_sweep_restarts_without_recomputing(tmp_path):
+    out = tmp_path / "killed"
+    values = [1e5, 2e5, 5e5, 1e6, 2e6, 5e6]
+    steps = 120
+    cmd = [sys.executable, "-m", "gelswell.cli", "sweep", "--preset", "membrane-2.24MPa",
+           "--param", KEY, "--values", ",".join(f"{v:g}" for v in values), "--solver", "fd",
+           "--set", f"numerics.n_steps={steps}", "--out", str(out), "--no-plots", "--quiet"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if (out / "cases").is_dir() and finished_cases(out / "cases"):
+                break
+            time.sleep(0.02)
+        proc.kill()                                   # SIGKILL: no clean-up at all
+    finally:
+        proc.wait()
+    done = finished_cases(out / "cases")
+    assert 1 <= len(done) < len(values), "the sweep was not killed in the middle"
+    assert not (out / "sweep.csv").exists()
+    base = preset("membrane-2.24MPa").with_values({"numerics.n_steps": steps})
+    s = sweep.run_sweep(base, KEY, values, solver="fd", out=out, comm=MPI.COMM_SELF,
+                        plots=False)
+    assert s.ok
+    assert s.reused == len(done) and s.computed == len(values) - len(done)
+    after = finished_cases(out / "cases")
+    assert len(after) == len(values)
+    for name, mtime in done.items():                 # the finished ones were not rewritten
+        assert after[name] == mtime
+    reused_paths = {Path(r["path"]).name for r in s.rows if r["reused"]}
+    assert reused_paths == set(done)
+    assert not list((out / "cases").glob(".tmp-*"))  # the killed run's half case is gone
+    first = (out / "sweep.csv").read_bytes()
+    again = sweep.run_sweep(base, KEY, values, solver="fd", out=out, comm=MPI.COMM_SELF,
+                            plots=False)
+    assert again.reused == len(values) and (out / "sweep.csv").read_bytes() == first
+
+
+# ----------------------------------------------------------------- failures ----
+def test_failed_case_is_a_row_and_the_others_finish(tmp_path, capsys):
+    out = tmp_path / "fail"
+    # one Newton iteration per step cannot converge: a real SolverFailure in case 1
+    rc, stdout, err = run_cli(["sweep", "--preset", "membrane-2.24MPa", "--param",
+                               "numerics.snes_max_it", "--values", "30,1,20", "--solver", "fd",
+                               "--set", "numerics.n_steps=60", "--set", "numerics.max_cutbacks=1",
+                               "--out", str(out), "--quiet", "--no-plots"], capsys)
+    assert rc == 3
+    assert "1 of 3 cases failed" in err and "Traceback" not in err
+    rows = sweep.read_csv(out / "sweep.csv")
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
+    assert "did not converge" in rows[1]["message"] and rows[1]["final_stretch"] == ""
+    assert (out / rows[1]["path"] / "history.csv").exists()     # the partial result is kept
+    assert rows[1]["path"].endswith(".failed")
+    for r in (rows[0], rows[2]):
+        assert abs(float(r["final_stretch"]) / float(r["equilibrium_stretch"]) - 1) < 1e-5
+    # a value the solver refuses (ParameterError inside the case) and a short run
+    s = sweep.run_sweep(membrane(), "numerics.first_step", [1e-8, 1e4], solver="fd",
+                        tau_end=10.0, comm=MPI.COMM_SELF)
+    assert [r["status"] for r in s.rows] == ["ok", "failed"]
+    assert "first_step" in s.rows[1]["message"]
+    short = sweep.run_sweep(membrane(), KEY, [1e6], solver="fd", hours=2.0, comm=MPI.COMM_SELF)
+    assert short.ok and "not at equilibrium" in short.rows[0]["message"]
+    assert short.rows[0]["time_to_95pct_h"] is None        # not reached in 2 h
+
+
+# ------------------------------------------------------ transient vs roots ----
+def test_transient_final_values_equal_the_roots(tmp_path):
+    G = [1e3, 1e5, 1e7]       # nearly free to stiff; default end time (200 h)
+    fem = sweep.run_sweep(preset("membrane-2.24MPa"), KEY, G, solver="fem",
+                          out=tmp_path / "fem", comm=MPI.COMM_SELF, plots=False)
+    eq = sweep.run_sweep(preset("membrane-2.24MPa"), KEY, G, solver="equilibrium",
+                         out=tmp_path / "eq", comm=MPI.COMM_SELF)
+    assert fem.ok and eq.ok
+    lam, lam_eq = fem.column("final_stretch"), eq.column("final_stretch")
+    sig, sig_eq = fem.column("final_surface_stress_Pa"), eq.column("final_surface_stress_Pa")
+    assert np.max(np.abs(lam / lam_eq - 1)) < 1e-4
+    assert np.max(np.abs(sig / sig_eq - 1)) < 1e-4
+    assert all(r["message"] == "" for r in fem.rows)
+    assert np.all(np.isfinite(fem.column("time_to_90pct_h")))
+    assert np.all(np.isnan(eq.column("time_to_90pct_h")))
+    assert (tmp_path / "eq" / "sweep_final.png").exists()
+    assert not (tmp_path / "eq" / "sweep_kinetics.png").exists()
+
+
+# ---------------------------------------------------------------- exponents ----
+def independent_root(G_m, ref, p):
+    """Equilibrium stretch from the MODEL.md formulas typed in conftest (not the library)."""
+    m = p.material
+    g_m = G_m * m.Omega / (K_B * m.T)
+    f = lambda lam: ref.equilibrium_residual(lam, m.N * m.Omega, m.alpha, m.chi0, m.chi1,  # noqa
+                                             "paper", g_m, p.membrane.h / p.geometry.a)
+    return brentq(f, 1.0 + 1e-9, 20.0, xtol=1e-15, rtol=1e-15, maxiter=500)
+
+
+def test_gm_exponents_against_independent_roots(ref):
+    p = preset("membrane-2.24MPa")
+    fits = sweep.gm_exponents()
+    G = fits["G_m"]
+    assert len(G) >= 8 and G[0] == 1e6 and G[-1] == 1e7
+    lam = np.array([independent_root(g, ref, p) for g in G])
+    np.testing.assert_allclose(fits["stretch"], lam, rtol=1e-12)
+    unit = K_B * p.material.T / p.material.Omega
+    sig = np.array([ref.membrane_pressure(x, "paper", g * p.material.Omega / (K_B * p.material.T),
+                                          p.membrane.h / p.geometry.a) * unit
+                    for x, g in zip(lam, G)])
+    k = np.polyfit(np.log(G), np.log(lam), 1)[0]
+    ks = np.polyfit(np.log(G), np.log(sig), 1)[0]
+    assert abs(fits["k_stretch"] - k) < 1e-9 and abs(fits["k_stress"] - ks) < 1e-9
+    # local exponents: the exact implicit derivative against a finite difference of roots
+    loc = np.array([ref.central_diff(lambda s: math.log(independent_root(math.exp(s), ref, p)),
+                                     math.log(g), 1e-3) for g in G])
+    np.testing.assert_allclose(fits["local_stretch"], loc, rtol=1e-6)
+    # a least-squares slope is a positive mix of secant slopes: inside the local range
+    assert loc.min() <= fits["k_stretch"] <= loc.max()
+    # sigma = G_m f(lambda): d ln sigma / d ln G_m = 1 + lambda f'/f * k_local
+    assert fits["local_stress"].min() <= fits["k_stress"] <= fits["local_stress"].max()
+    # eq. (23) (lambda^8 ~ T/G_m) is an intermediate estimate: the exact local exponent stays
+    # above -1/8 and returns toward 0 for very stiff membranes (lambda -> 1)
+    far = [ref.central_diff(lambda s: math.log(independent_root(math.exp(s), ref, p)),
+                            math.log(g), 1e-3) for g in (1e5, 1e7, 1e9)]
+    assert all(-0.125 < x < 0 for x in far) and abs(far[2]) < abs(far[1])
+
+
+def test_fig7_smoke(tmp_path, monkeypatch):
+    """paper_fig7 end to end on tiny ranges (rows, files, transient vs roots)."""
+    full = sweep.fig7_ranges(quick=True)
+    tiny = {k: dict(v, kinetics=v["kinetics"][-1:] if k != KEY
+                    else [1e4, 1e7], dense=v["dense"][::2]) for k, v in full.items()}
+    monkeypatch.setattr(sweep, "fig7_ranges", lambda quick=False: tiny)
+    monkeypatch.setattr(sweep, "FIG7_QUICK_VALUES", {"numerics.n_steps": 60})
+    monkeypatch.setattr(sweep, "FORMATS", ("png",))
+    made = sweep.paper_fig7(tmp_path, quick=True, progress=False, comm=MPI.COMM_SELF)
+    rows = {r["key"]: r for r in made["rows"]}
+    fits = sweep.gm_exponents()
+    assert rows["fig7_exponent_stretch_Gm"]["computed"] == fits["k_stretch"]
+    assert rows["fig7_exponent_stretch_Gm"]["paper"] == -0.102
+    assert rows["fig7_exponent_stress_Gm"]["paper"] == 0.796
+    r = rows["fig7_exponent_stress_Gm"]
+    assert r["rel_diff"] == pytest.approx((r["computed"] - 0.796) / 0.796)
+    assert rows["fig7_exponent_stretch_Gm_eq23"]["paper"] == -0.125
+    assert rows["fig7_transient_vs_root"]["computed"] < 1e-4
+    # N hardly matters for the constrained gel, much for the free one
+    assert abs(rows["fig7_log_slope_ratio_N"]["computed"]) < 0.05
+    for r in made["rows"]:
+        assert set(r) == {"key", "quantity", "case", "unit", "paper", "computed", "rel_diff",
+                          "comment"}
+        assert "|" not in r["quantity"] + r["comment"]          # Markdown table cells
+    assert made["paths"] == [tmp_path / "fig7.png"]
+    assert (tmp_path / "fig7.png").stat().st_size > 10000
+    assert tmp_path / "fig7" / "G_m" / "sweep.csv" in made["csv_paths"]
+    assert (tmp_path / "fig7" / "G_m" / "sweep.csv").exists()
+
+
+# ---------------------------------------------------------------- bad input ----
+BAD = [
+    (["--preset", "membrane-2.24MPa", "--param", "membrane.nope", "--values", "1,2"], "nope"),
+    (["--preset", "membrane-2.24MPa", "--param", KEY, "--values", "1e6,abc"], "abc"),
+    (["--preset", "membrane-2.24MPa", "--param", KEY, "--values", "1e6,-1e6"], "positive"),
+    (["--preset", "membrane-2.24MPa", "--param", KEY, "--logspace", "0,1e7,5"], "positive"),
+    (["--preset", "membrane-2.24MPa", "--param", KEY, "--logspace", "1e6,1e7,1"], "at least 2"),
+    (["--preset", "membrane-2.24MPa", "--param", KEY, "--logspace", "1e6,1e7"], "LO,HI,N"),
+    (["--preset", "free", "--param", KEY, "--values", "1e6,2e6"], "membrane.law"),
+    (["--preset", "free", "--param", "numerics.n_steps", "--values", "10.5"], "integer"),
+    (["--preset", "free", "--param", "material.chi0", "--values", "0.5", "--jobs", "0"], "jobs"),
+    (["--preset", "free", "--param", "material.chi0", "--values", "0.5", "--hours", "-5"],
+     "positive"),
+    (["--preset", "free", "--param", "material.chi0", "--values", "0.5", "--solver", "x"],
+     "solver"),
+    (["--preset", "free", "--values", "0.5"], "--param"),
+]
+
+
+@pytest.mark.parametrize("argv,word", BAD, ids=[w for _, w in BAD])
+def test_bad_input_exits_2_with_one_sentence_and_writes_nothing(argv, word, tmp_path, capsys):
+    out = tmp_path / "never"
+    rc, stdout, err = run_cli(["sweep", *argv, "--out", str(out)], capsys)
+    assert rc == 2, (rc, err)
+    assert "Traceback" not in err and err.count("\n") == 1 and err.strip().endswith(".")
+    assert not re.search(r"[.!?]\s+[A-Z]", err.strip()), err
+    assert word in err
+    assert not out.exists()
