@@ -531,18 +531,23 @@ def _run_pool(tasks: list[_Task], jobs: int, report) -> list[_Outcome]:
     return [done[i] for i in range(n)]
 
 
-def _execute(tasks: list[_Task], *, jobs: int = 1, comm=None, progress: bool = False,
-             title: str = "") -> tuple[list[_Outcome] | None, dict]:
-    """Run every task that is not in the cache; outcomes in task order on rank 0."""
-    from mpi4py import MPI
-    comm = comm or MPI.COMM_WORLD
-    root = comm.rank == 0
+def _check_jobs(jobs, comm) -> None:
+    """``jobs`` must be a positive integer, and 1 under mpirun with more than one rank."""
     if not (isinstance(jobs, int) and not isinstance(jobs, bool) and jobs >= 1):
         raise ParameterError(f"jobs = {jobs!r} is not allowed: it must be a positive integer.")
     if comm.size > 1 and jobs > 1:
         raise ParameterError(f"jobs = {jobs} cannot be combined with {comm.size} MPI ranks: "
                              "under mpirun the cases are split across the ranks, so drop "
                              "--jobs (or run without mpirun).")
+
+
+def _execute(tasks: list[_Task], *, jobs: int = 1, comm=None, progress: bool = False,
+             title: str = "") -> tuple[list[_Outcome] | None, dict]:
+    """Run every task that is not in the cache; outcomes in task order on rank 0."""
+    from mpi4py import MPI
+    comm = comm or MPI.COMM_WORLD
+    root = comm.rank == 0
+    _check_jobs(jobs, comm)
     n = len(tasks)
     outcomes: dict[int, _Outcome] = {}
     first_of: dict[str, int] = {}
@@ -726,12 +731,7 @@ def run_sweep(base_params: Parameters, key: str, values: Sequence, *, solver: st
         cache_dir = out / "cases"
     tasks = _plan(base_params, key, values, solver, hours, tau_end,
                   None if cache_dir is None else Path(cache_dir))
-    if not (isinstance(jobs, int) and not isinstance(jobs, bool) and jobs >= 1):
-        raise ParameterError(f"jobs = {jobs!r} is not allowed: it must be a positive integer.")
-    if comm.size > 1 and jobs > 1:
-        raise ParameterError(f"jobs = {jobs} cannot be combined with {comm.size} MPI ranks: "
-                             "under mpirun the cases are split across the ranks, so drop "
-                             "--jobs (or run without mpirun).")
+    _check_jobs(jobs, comm)
     root = comm.rank == 0
     if out is not None and root:
         out.mkdir(parents=True, exist_ok=True)
