@@ -77,7 +77,7 @@ from .parameters import Parameters, ParameterError
 from .results import SolverFailure  # noqa: F401  (re-exported)
 from .results import PROFILE_FIELDS, RunRecorder, SwellingResult
 from .timegrid import growth_rate as _growth_rate
-from .timegrid import output_times, time_grid_c
+from .timegrid import StepRejected, march, output_times, time_grid_c
 
 #: Bandwidths of the Jacobian in the interleaved ordering (lower, upper).
 BANDS = (3, 2)
@@ -406,63 +406,59 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
         from tqdm import tqdm
         bar = tqdm(total=len(grid) - 1, desc=f"fd {params.name}", unit="step", leave=False)
 
-    tau = 0.0
-    x_prev, dt_prev = None, None
-    try:
-        for k in range(1, len(grid)):
-            target = grid[k]
-            th = 1.0 if k <= n_startup else theta     # Rannacher start-up: backward Euler
-            halvings = 0
-            while tau < target * (1 - 1e-14):
-                dt = min(target - tau, (target - grid[k - 1]) / 2**halvings)
-                J_old = x[0:2 * prob.N:2].copy()
-                guesses = [x]
-                if predictor and x_prev is not None:
-                    guesses.insert(0, _extrapolate(x_prev, x, dt / dt_prev, prob.N))
-                try:
-                    for i, guess in enumerate(guesses):
-                        try:
-                            x_new, its = newton(prob, guess.copy(), J_old, F, dt, th,
-                                                atol=newton_atol, xtol=newton_xtol,
-                                                max_it=newton_max_it)
-                            break
-                        except _NewtonFailure:
-                            if i == len(guesses) - 1:
-                                raise             # the last guess is the old state itself
-                except _NewtonFailure as exc:
-                    stats["rejected"] += 1
+    state = {"x": x, "F": F, "x_prev": None, "dt_prev": None, "flux": 0.0}
+
+    def attempt(k, tau, dt, th):
+        x, F = state["x"], state["F"]
+        J_old = x[0:2 * prob.N:2].copy()
+        guesses = [x]
+        if predictor and state["x_prev"] is not None:
+            guesses.insert(0, _extrapolate(state["x_prev"], x, dt / state["dt_prev"], prob.N))
+        for i, guess in enumerate(guesses):
+            try:
+                x_new, its = newton(prob, guess.copy(), J_old, F, dt, th, atol=newton_atol,
+                                    xtol=newton_xtol, max_it=newton_max_it)
+                break
+            except _NewtonFailure as exc:
+                if i == len(guesses) - 1:     # the last guess is the old state itself
                     if len(rejections) < 20:
                         rejections.append((tau, dt, str(exc)))
-                    halvings += 1
-                    if halvings > num.max_cutbacks:
-                        msg = (f"the fd solver stopped at tau = {tau:.6g} "
-                               f"(t = {tau * seconds_per_tau / 3600:.6g} h): Newton did not "
-                               f"converge after {num.max_cutbacks} step halvings (last step "
-                               f"{dt:.3g}: {exc}); the result up to that time is kept"
-                               + (f" in {out_dir}/" if out_dir is not None else "")
-                               + ". Try a smaller numerics.first_step, more numerics.n_steps "
-                               "or more n_points.")
-                        raise SolverFailure(msg) from None
-                    stats["cutbacks"] += 1
-                    continue
-                F_new = prob.fluxes(x_new)
-                # theta-weighted surface inflow: the same weights as the cell balances,
-                # so the discrete water balance is exact
-                flux_integral += 3.0 * dt * (th * F_new[-1] + (1 - th) * F[-1])
-                # the initial state is no solution of the scheme (J_s jumps at 0+):
-                # extrapolate only from computed steps
-                x_prev, dt_prev = (x, dt) if tau > 0 else (None, None)
-                x, F = x_new, F_new
-                tau += dt
-                stats["steps"] += 1
-                stats["newton_iterations"] += its
-                record(tau)
-            if bar is not None:
-                bar.update(1)
-            while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
-                if not run.prof_tau or run.prof_tau[-1] != tau:
-                    snapshot(tau)
-                next_profile += 1
+                    raise StepRejected(str(exc)) from None
+        F_new = prob.fluxes(x_new)
+        # theta-weighted surface inflow: the same weights as the cell balances, so the
+        # discrete water balance is exact
+        state["flux"] += 3.0 * dt * (th * F_new[-1] + (1 - th) * F[-1])
+        # the initial state is no solution of the scheme (J_s jumps at 0+): extrapolate only
+        # from computed steps
+        state["x_prev"], state["dt_prev"] = (x, dt) if tau > 0 else (None, None)
+        state["x"], state["F"] = x_new, F_new
+        stats["newton_iterations"] += its
+
+    def accept(tau):
+        nonlocal x, flux_integral
+        x, flux_integral = state["x"], state["flux"]
+        record(tau)
+
+    def at_grid_time(tau):
+        nonlocal next_profile
+        while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
+            if not run.prof_tau or run.prof_tau[-1] != tau:
+                snapshot(tau)
+            next_profile += 1
+
+    def give_up(tau, dt, reason):
+        return (f"the fd solver stopped at tau = {tau:.6g} "
+                f"(t = {tau * seconds_per_tau / 3600:.6g} h): Newton did not "
+                f"converge after {num.max_cutbacks} step halvings (last step "
+                f"{dt:.3g}: {reason}); the result up to that time is kept"
+                + (f" in {out_dir}/" if out_dir is not None else "")
+                + ". Try a smaller numerics.first_step, more numerics.n_steps "
+                "or more n_points.")
+
+    try:
+        tau = march(grid, theta=theta, n_startup=n_startup, max_cutbacks=num.max_cutbacks,
+                    attempt=attempt, accept=accept, at_grid_time=at_grid_time,
+                    give_up=give_up, stats=stats, bar=bar)
     except (SolverFailure, KeyboardInterrupt) as exc:
         res = make_result(False, str(exc) or "interrupted")
         if root and out_dir is not None:

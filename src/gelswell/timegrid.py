@@ -50,3 +50,62 @@ def output_times(grid: np.ndarray, n: int) -> np.ndarray:
     """``n`` log-spaced output times from the first step (at least 1e-6 tau_end) to the end."""
     tau_end = float(grid[-1])
     return np.geomspace(max(grid[1], tau_end * 1e-6), tau_end, n)
+
+
+# ------------------------------------------------------------- the step loop ----
+class StepRejected(Exception):
+    """Raised by a :func:`march` ``attempt``: the step failed and is to be halved."""
+
+
+#: Returned by a :func:`march` ``attempt``: give up the current grid time and merge what is
+#: left of its step into the next one (the FEM solver's first steps on coarse meshes).
+MERGE = object()
+
+
+def march(grid: np.ndarray, *, theta: float, n_startup: int, max_cutbacks: int, attempt,
+          accept, at_grid_time, give_up, stats: dict, bar=None) -> float:
+    """Step from ``grid[0] = 0`` through every grid time to ``grid[-1]``; returns the end time.
+
+    The theta-method weight is 1 (backward Euler, the Rannacher start-up) for the first
+    ``n_startup`` grid steps and ``theta`` after.  A failed step is halved, up to
+    ``max_cutbacks`` times in a row, and then the run stops.  Callbacks:
+
+    * ``attempt(k, tau, dt, th)`` tries the step from ``tau`` to ``tau + dt`` toward grid time
+      ``k``; returns None on success, :data:`MERGE`, or raises :class:`StepRejected`;
+    * ``accept(tau)`` after each successful step (``tau`` the new time);
+    * ``at_grid_time(tau)`` when grid time ``tau`` is reached;
+    * ``give_up(tau, dt, reason)`` returns the message of the :class:`SolverFailure` raised
+      after the last halving.
+
+    ``stats`` counts ``steps``, ``rejected`` (failed attempts) and ``cutbacks`` (halvings).
+    """
+    from .results import SolverFailure
+    tau = 0.0
+    for k in range(1, len(grid)):
+        target = float(grid[k])
+        th = 1.0 if k <= n_startup else theta
+        halvings = 0
+        merged = False
+        while tau < target * (1 - 1e-14):
+            dt = min(target - tau, (target - float(grid[k - 1])) / 2**halvings)
+            try:
+                outcome = attempt(k, tau, dt, th)
+            except StepRejected as exc:
+                stats["rejected"] += 1
+                halvings += 1
+                if halvings > max_cutbacks:
+                    raise SolverFailure(give_up(tau, dt, str(exc))) from None
+                stats["cutbacks"] += 1
+                continue
+            if outcome is MERGE:
+                stats["rejected"] += 1
+                merged = True
+                break
+            tau += dt
+            stats["steps"] += 1
+            accept(tau)
+        if bar is not None:
+            bar.update(1)
+        if not merged:
+            at_grid_time(tau)
+    return tau

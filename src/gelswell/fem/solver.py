@@ -26,7 +26,7 @@ from .. import constitutive as cl
 from .. import equilibrium
 from ..parameters import Parameters
 from ..results import RunRecorder, SolverFailure, SwellingResult  # noqa: F401 (re-exported)
-from ..timegrid import output_times, time_grid
+from ..timegrid import MERGE, StepRejected, march, output_times, time_grid
 from . import compat
 from .problem import CENTRE, SURFACE, build
 
@@ -349,56 +349,53 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
         from tqdm import tqdm
         bar = tqdm(total=len(grid) - 1, desc=f"fem {params.name}", unit="step", leave=False)
 
-    tau = 0.0
-    mu_start = mu0  # surface value of mu in w_n: the jump to 0 is made by continuation
+    mu_start = [mu0]  # surface value of mu in w_n: the jump to 0 is made by continuation
+    flux = {"consistent": 0.0, "pointwise": 0.0}
+
+    def attempt(k, tau, dt, th):
+        prob.dt.value = dt
+        prob.theta.value = th
+        w.x.array[:] = w_n.x.array
+        ok, reason, its = _continuation_solve(snes, x, w, bcs, mu_b, mu_start[0], comm)
+        if not ok and mu_start[0] != 0.0 and k < len(grid) // 4:
+            # The jump at t = 0+: on a mesh whose surface cell is much thicker than the
+            # swollen layer of a tiny first step, the discrete step may have no solution
+            # with J > 1; a larger first step (up to the next grid time) does.
+            return MERGE
+        if not ok:
+            raise StepRejected(reason)
+        stats["newton_iterations"] += its
+        flux["consistent"] += post.scalar(post.f_step_inflow) * 3.0
+        flux["pointwise"] += dt * (th * post.scalar(post.f_flux)
+                                   + (1 - th) * post.scalar(post.f_flux_n))
+        mu_start[0] = 0.0
+        w_n.x.array[:] = w.x.array
+
+    def accept(tau):
+        nonlocal flux_consistent, flux_pointwise
+        flux_consistent, flux_pointwise = flux["consistent"], flux["pointwise"]
+        record(tau)
+
+    def at_grid_time(tau):
+        nonlocal next_profile
+        stats.setdefault("first_step", run.hist["tau"][1])
+        while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
+            snapshot(tau)
+            next_profile += 1
+
+    def give_up(tau, dt, reason):
+        return (f"SNES did not converge at tau = {tau:.6g} "
+                f"(t = {tau * seconds_per_tau / 3600:.6g} h) after "
+                f"{num.max_cutbacks} step halvings (last step {dt:.3g}, reason "
+                f"{reason}); the result up to that time is kept"
+                + (f" in {out_dir}/" if out_dir is not None else "")
+                + ". Try a smaller numerics.first_step, more numerics.n_steps or "
+                "a finer mesh (numerics.n_elements).")
+
     try:
-        for k in range(1, len(grid)):
-            target = grid[k]
-            prob.theta.value = 1.0 if k <= num.n_startup else num.theta
-            halvings = 0
-            while tau < target * (1 - 1e-14):
-                dt = min(target - tau, (target - grid[k - 1]) / 2**halvings)
-                prob.dt.value = dt
-                w.x.array[:] = w_n.x.array
-                ok, reason, its = _continuation_solve(snes, x, w, bcs, mu_b, mu_start, comm)
-                if not ok and mu_start != 0.0 and k < len(grid) // 4:
-                    # The jump at t = 0+: on a mesh whose surface cell is much thicker than the
-                    # swollen layer of a tiny first step, the discrete step may have no
-                    # solution with J > 1; a larger first step (up to the next grid time) does.
-                    stats["rejected"] += 1
-                    break
-                if not ok:
-                    stats["rejected"] += 1
-                    halvings += 1
-                    if halvings > num.max_cutbacks:
-                        msg = (f"SNES did not converge at tau = {tau:.6g} "
-                               f"(t = {tau * seconds_per_tau / 3600:.6g} h) after "
-                               f"{num.max_cutbacks} step halvings (last step {dt:.3g}, reason "
-                               f"{reason}); the result up to that time is kept"
-                               + (f" in {out_dir}/" if out_dir is not None else "")
-                               + ". Try a smaller numerics.first_step, more numerics.n_steps or "
-                               "a finer mesh (numerics.n_elements).")
-                        raise SolverFailure(msg)
-                    stats["cutbacks"] += 1
-                    continue
-                stats["newton_iterations"] += its
-                stats["steps"] += 1
-                th = float(prob.theta.value)
-                flux_consistent += post.scalar(post.f_step_inflow) * 3.0
-                flux_pointwise += dt * (th * post.scalar(post.f_flux)
-                                        + (1 - th) * post.scalar(post.f_flux_n))
-                tau += dt
-                mu_start = 0.0
-                w_n.x.array[:] = w.x.array
-                record(tau)
-            if bar is not None:
-                bar.update(1)
-            if tau < target * (1 - 1e-14):
-                continue  # first step merged with the next one (see above)
-            stats.setdefault("first_step", run.hist["tau"][1])
-            while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
-                snapshot(tau)
-                next_profile += 1
+        tau = march(grid, theta=num.theta, n_startup=num.n_startup,
+                    max_cutbacks=num.max_cutbacks, attempt=attempt, accept=accept,
+                    at_grid_time=at_grid_time, give_up=give_up, stats=stats, bar=bar)
     except SolverFailure as exc:
         res = make_result(False, str(exc))
         if root and out_dir is not None:
