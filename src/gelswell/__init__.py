@@ -5,7 +5,7 @@ neo-Hookean network, deformation-dependent Darcy permeability), solved in FEniCS
 displacement / chemical-potential problem, and cross-checked by a reduced finite-difference
 solver and the exact equilibrium.
 """
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 from .parameters import (PAPER_CASES, PRESETS, Parameters, ParameterError, load,  # noqa: F401
                          preset)
