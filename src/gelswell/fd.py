@@ -377,7 +377,6 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     if profile_tau is None:
         profile_tau = output_times(grid, num.n_profiles)
     profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
-    next_profile = 0
 
     x = prob.initial_state()
     F = prob.fluxes(x)                   # zero: uniform stress-free state
@@ -400,7 +399,6 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
             stats, wall_s=_time.perf_counter() - wall0, rejections=rejections))
 
     record(0.0)
-    snapshot(0.0)
     bar = None
     if progress and root:
         from tqdm import tqdm
@@ -439,13 +437,6 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
         x, flux_integral = state["x"], state["flux"]
         record(tau)
 
-    def at_grid_time(tau):
-        nonlocal next_profile
-        while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
-            if not run.prof_tau or run.prof_tau[-1] != tau:
-                snapshot(tau)
-            next_profile += 1
-
     def give_up(tau, dt, reason):
         return (f"the fd solver stopped at tau = {tau:.6g} "
                 f"(t = {tau * seconds_per_tau / 3600:.6g} h): Newton did not "
@@ -457,7 +448,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
 
     try:
         tau = march(grid, theta=theta, n_startup=n_startup, max_cutbacks=num.max_cutbacks,
-                    attempt=attempt, accept=accept, at_grid_time=at_grid_time,
+                    attempt=attempt, accept=accept, outputs=profile_tau, snapshot=snapshot,
                     give_up=give_up, stats=stats, bar=bar)
     except (SolverFailure, KeyboardInterrupt) as exc:
         res = make_result(False, str(exc) or "interrupted")
@@ -469,8 +460,6 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     finally:
         if bar is not None:
             bar.close()
-    if run.prof_tau[-1] < tau:
-        snapshot(tau)
     res = make_result(True)
     if root and out_dir is not None:
         res.save(out_dir)

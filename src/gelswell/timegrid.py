@@ -63,7 +63,8 @@ MERGE = object()
 
 
 def march(grid: np.ndarray, *, theta: float, n_startup: int, max_cutbacks: int, attempt,
-          accept, at_grid_time, give_up, stats: dict, bar=None) -> float:
+          accept, give_up, stats: dict, outputs: np.ndarray, snapshot, at_grid_time=None,
+          bar=None) -> float:
     """Step from ``grid[0] = 0`` through every grid time to ``grid[-1]``; returns the end time.
 
     The theta-method weight is 1 (backward Euler, the Rannacher start-up) for the first
@@ -73,7 +74,10 @@ def march(grid: np.ndarray, *, theta: float, n_startup: int, max_cutbacks: int, 
     * ``attempt(k, tau, dt, th)`` tries the step from ``tau`` to ``tau + dt`` toward grid time
       ``k``; returns None on success, :data:`MERGE`, or raises :class:`StepRejected`;
     * ``accept(tau)`` after each successful step (``tau`` the new time);
-    * ``at_grid_time(tau)`` when grid time ``tau`` is reached;
+    * ``snapshot(tau)`` at ``tau = 0``, then once at the first grid time at or past each
+      of the sorted output times ``outputs`` (once, however many it passes), and at the end
+      if the last snapshot was earlier;
+    * ``at_grid_time(tau)`` (optional) when grid time ``tau`` is reached;
     * ``give_up(tau, dt, reason)`` returns the message of the :class:`SolverFailure` raised
       after the last halving.
 
@@ -81,6 +85,8 @@ def march(grid: np.ndarray, *, theta: float, n_startup: int, max_cutbacks: int, 
     """
     from .results import SolverFailure
     tau = 0.0
+    snapshot(tau)
+    last_snapshot, next_output = tau, 0
     for k in range(1, len(grid)):
         target = float(grid[k])
         th = 1.0 if k <= n_startup else theta
@@ -106,6 +112,17 @@ def march(grid: np.ndarray, *, theta: float, n_startup: int, max_cutbacks: int, 
             accept(tau)
         if bar is not None:
             bar.update(1)
-        if not merged:
+        if merged:
+            continue
+        if at_grid_time is not None:
             at_grid_time(tau)
+        due = False
+        while next_output < len(outputs) and tau >= outputs[next_output] * (1 - 1e-12):
+            next_output += 1
+            due = True
+        if due:
+            snapshot(tau)
+            last_snapshot = tau
+    if last_snapshot < tau:
+        snapshot(tau)
     return tau

@@ -302,7 +302,6 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     if profile_tau is None:
         profile_tau = output_times(grid, num.n_profiles)
     profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
-    next_profile = 0
 
     flux_consistent = 0.0
     flux_pointwise = 0.0
@@ -322,10 +321,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
         lam = 1.0 + u_s
         run.record(tau, lam, J_s, lam**3 - J0, flux_consistent)
 
-    last_snapshot = [-1.0]
-
     def snapshot(tau):
-        last_snapshot[0] = tau
         data = post.profiles()
         if root:
             run.snapshot(tau, data)
@@ -342,7 +338,6 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
 
     stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0}
     record(0.0)
-    snapshot(0.0)
 
     bar = None
     if progress and root:
@@ -377,11 +372,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
         record(tau)
 
     def at_grid_time(tau):
-        nonlocal next_profile
         stats.setdefault("first_step", run.hist["tau"][1])
-        while next_profile < len(profile_tau) and tau >= profile_tau[next_profile] * (1 - 1e-12):
-            snapshot(tau)
-            next_profile += 1
 
     def give_up(tau, dt, reason):
         return (f"SNES did not converge at tau = {tau:.6g} "
@@ -395,7 +386,8 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     try:
         tau = march(grid, theta=num.theta, n_startup=num.n_startup,
                     max_cutbacks=num.max_cutbacks, attempt=attempt, accept=accept,
-                    at_grid_time=at_grid_time, give_up=give_up, stats=stats, bar=bar)
+                    give_up=give_up, stats=stats, outputs=profile_tau, snapshot=snapshot,
+                    at_grid_time=at_grid_time, bar=bar)
     except SolverFailure as exc:
         res = make_result(False, str(exc))
         if root and out_dir is not None:
@@ -408,8 +400,6 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
         if xdmf_file is not None:
             xdmf_file.close()
         snes.destroy()
-    if last_snapshot[0] < tau:
-        snapshot(tau)
     res = make_result(True)
     if root and out_dir is not None:
         res.save(out_dir)
