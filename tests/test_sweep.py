@@ -17,7 +17,7 @@ from mpi4py import MPI
 from scipy.optimize import brentq
 
 import gelswell.fem.solver  # noqa: F401  (PETSc initialised on every rank, collectively)
-from gelswell import sweep
+from gelswell import figures, sweep
 from gelswell.cli import main
 from gelswell.parameters import K_B, preset
 
@@ -231,7 +231,7 @@ def test_fig7_smoke(tmp_path, monkeypatch):
                     else [1e4, 1e7], dense=v["dense"][::2]) for k, v in full.items()}
     monkeypatch.setattr(sweep, "fig7_ranges", lambda quick=False: tiny)
     monkeypatch.setattr(sweep, "FIG7_QUICK_VALUES", {"numerics.n_steps": 60})
-    monkeypatch.setattr(sweep, "FORMATS", ("png",))
+    monkeypatch.setattr(figures, "FORMATS", ("png",))   # the formats _save writes
     made = sweep.paper_fig7(tmp_path, quick=True, progress=False, comm=MPI.COMM_SELF)
     rows = {r["key"]: r for r in made["rows"]}
     fits = sweep.gm_exponents()

@@ -201,7 +201,8 @@ def _rel(computed: float, paper: float) -> float:
     return (computed - paper) / abs(paper)
 
 
-def _row(key, quantity, case, unit, paper, computed, comment="") -> dict:
+def table_row(key, quantity, case, unit, paper, computed, comment="") -> dict:
+    """One row of :func:`paper_table` (``rel_diff`` = (computed - paper) / |paper|)."""
     return dict(key=key, quantity=quantity, case=case, unit=unit, paper=paper,
                 computed=float(computed), rel_diff=_rel(float(computed), paper),
                 comment=comment)
@@ -223,7 +224,7 @@ def paper_table(results: Mapping[str, SwellingResult],
     rows: list[dict] = []
 
     def add(key, quantity, case, unit, paper, computed, comment=""):
-        rows.append(_row(key, quantity, case, unit, paper, computed, comment))
+        rows.append(table_row(key, quantity, case, unit, paper, computed, comment))
 
     paper_stretch = PAPER_STRETCH
     for name, res in results.items():
@@ -320,11 +321,11 @@ def constant_chi_rows(results: Mapping[str, SwellingResult],
         if ref is not None:
             cmt = (f"full model (chi1 = 0.04, alpha = 300) at {ref.time_h[-1]:.3g} h: "
                    f"{ref.final_stretch:.4f} ({(lam - ref.final_stretch) / ref.final_stretch:+.2%})")
-        rows.append(_row(f"final_stretch_transient:{name}",
+        rows.append(table_row(f"final_stretch_transient:{name}",
                          f"surface stretch at {res.time_h[-1]:.3g} h (constant chi, FEM)",
                          name, "-", PAPER_STRETCH.get(base), lam, cmt))
         root_ref = equilibrium.solve(preset(base)).stretch
-        rows.append(_row(f"final_stretch_root:{name}", "equilibrium stretch (constant chi, root)",
+        rows.append(table_row(f"final_stretch_root:{name}", "equilibrium stretch (constant chi, root)",
                          name, "-", PAPER_STRETCH.get(base), eq[name].stretch,
                          f"full-model root {root_ref:.4f} "
                          f"({(eq[name].stretch - root_ref) / root_ref:+.2%})"))
@@ -342,14 +343,14 @@ def tf_rows(results: Mapping[str, SwellingResult], tf: Mapping) -> list[dict]:
         cmt = (f"+- {fit.D_stderr:.2e} (1 s.e.); fitted to the FEM history at {fit.n_points} "
                f"equal times, radii a0 = {fit.initial_radius * 1e3:.4g} mm, "
                f"a = {fit.final_radius * 1e3:.4g} mm given")
-        rows.append(_row(f"tf_D:{name}", "TF fitted diffusivity D (final-size sphere)", name,
+        rows.append(table_row(f"tf_D:{name}", "TF fitted diffusivity D (final-size sphere)", name,
                          "m^2/s", None, fit.D, cmt))
         if fit.constrained:
-            rows.append(_row(f"tf_beta:{name}", "TF fitted surface number beta = E_m a/(K a0)",
+            rows.append(table_row(f"tf_beta:{name}", "TF fitted surface number beta = E_m a/(K a0)",
                              name, "-", None, fit.beta,
                              f"+- {fit.beta_stderr:.2g} (1 s.e.), shear neglected; "
                              f"corr(D, E_m) = {fit.correlation:.3f}"))
-        rows.append(_row(f"tf_rms_residual:{name}", "TF fit: rms relative residual", name, "-",
+        rows.append(table_row(f"tf_rms_residual:{name}", "TF fit: rms relative residual", name, "-",
                          None, rms, f"max of abs(model/FEM - 1) = {max_rel:.2e}"
                          + ("" if res is None else f" over 0-{res.time_h[-1]:.3g} h")))
     return rows
@@ -459,11 +460,13 @@ def _profile_axes(ax, res: SwellingResult, field: str, scale: float = 1.0, legen
         ax.legend(ncol=2, loc="best", title="time", title_fontsize=7, handlelength=1.5)
 
 
-def _save(fig, out: Path, name: str) -> list[Path]:
+def _save(fig, out: Path, name: str, *, tight: bool = True) -> list[Path]:
+    """``out/name.png`` and ``.pdf``; ``tight=False`` for a figure in constrained layout
+    that must keep its own box (no second draw for a tight one)."""
     paths = []
     for ext in FORMATS:
         p = out / f"{name}.{ext}"
-        fig.savefig(p, bbox_inches="tight")
+        fig.savefig(p, bbox_inches="tight" if tight else None)
         paths.append(p)
     import matplotlib.pyplot as plt
     plt.close(fig)

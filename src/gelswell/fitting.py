@@ -499,15 +499,10 @@ def tau_end_for(tau_needed: float) -> float:
 
 
 def seconds_per_tau(p: Parameters) -> float:
-    """Seconds per tau unit: :func:`gelswell.equilibrium.time_unit_s` (MODEL.md section 7)
-    with the fast root of :func:`equilibrium_stretch`.  Proportional to 1/D0 under both time
-    scales, which is why D0 is fitted by rescaling time."""
-    a2 = p.geometry.a ** 2
-    if p.numerics.time_scale == "physical":
-        return a2 / p.material.D0
-    J = equilibrium_stretch(p) ** 3
-    c = cl.Coefficients.from_parameters(p)
-    return a2 / (p.material.D0 * float(cl.permeability_unshifted(J, c)))
+    """Seconds per tau unit: :func:`gelswell.equilibrium.time_unit_s` (MODEL.md section 7).
+    Proportional to 1/D0 under both time scales, which is why D0 is fitted by rescaling
+    time."""
+    return equilibrium.time_unit_s(p)
 
 
 def solve_transient(p: Parameters, tau_end: float, solver: str = "fem",

@@ -61,6 +61,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from . import __version__
+from .figures import _plt, _save, table_row
 from .parameters import ParameterError, Parameters, preset, split_key
 
 #: ``solver`` values: the two transient solvers and the exact final state.
@@ -78,7 +79,6 @@ FRACTIONS = (0.90, 0.95)
 #: JIT compilation of a form another process is compiling can time out in a cold cache
 #: (FFCx waits 10 s); such a case is retried this many times.
 JIT_RETRIES = 3
-FORMATS = ("png", "pdf")
 
 
 def csv_columns(key: str) -> tuple[str, ...]:
@@ -773,22 +773,6 @@ def _write_json(sweep: SweepResult, tasks: list[_Task], hours, tau_end) -> Path:
 
 
 # ------------------------------------------------------------------- plots ----
-def _plt():
-    from .figures import _plt as style
-    return style()
-
-
-def _save(fig, out: Path, name: str) -> list[Path]:
-    import matplotlib.pyplot as plt
-    paths = []
-    for ext in FORMATS:
-        p = out / f"{name}.{ext}"
-        fig.savefig(p)   # constrained layout: no second draw for a tight box
-        paths.append(p)
-    plt.close(fig)
-    return paths
-
-
 def _numeric(values) -> bool:
     return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
 
@@ -849,7 +833,7 @@ def plot_sweep(sweep: SweepResult, out: str | Path) -> list[Path]:
         axes[1].set_title("(b) actuation stress (< 0: compressive)")
         axes[1].legend(title=key, ncol=1 if len(ok) <= 8 else 2, fontsize=6, title_fontsize=7)
         fig.suptitle(f"sweep of {key} ({sweep.solver}, base '{sweep.base.name}')")
-        paths += _save(fig, out, "sweep_kinetics")
+        paths += _save(fig, out, "sweep_kinetics", tight=False)
     if ok:
         ncol = 3 if transient else 2
         fig, axes = plt.subplots(1, ncol, figsize=(3.7 * ncol, 3.4), constrained_layout=True)
@@ -889,7 +873,7 @@ def plot_sweep(sweep: SweepResult, out: str | Path) -> list[Path]:
         if transient:
             axes[2].set_title("(c) time to equilibrium")
         fig.suptitle(f"final values against {key} ({sweep.solver}, base '{sweep.base.name}')")
-        paths += _save(fig, out, "sweep_final")
+        paths += _save(fig, out, "sweep_final", tight=False)
     return paths
 
 
@@ -977,18 +961,6 @@ def gm_exponents(base: Parameters | None = None, lo: float = FIT_RANGE_GM[0],
     return dict(G_m=G, stretch=np.array(lam), stress_abs=np.array(sig), k_stretch=k,
                 A_stretch=A, k_stress=ks, A_stress=As, local_stretch=np.array(k_loc),
                 local_stress=np.array(ks_loc), range=(lo, hi), n=n)
-
-
-def _rel(computed, paper) -> float:
-    if paper is None or computed is None or not math.isfinite(computed) or paper == 0:
-        return math.nan
-    return (computed - paper) / abs(paper)
-
-
-def _fig7_row(key, quantity, case, unit, paper, computed, comment="") -> dict:
-    return dict(key=key, quantity=quantity, case=case, unit=unit, paper=paper,
-                computed=float(computed), rel_diff=_rel(float(computed), paper),
-                comment=comment)
 
 
 def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
@@ -1106,33 +1078,33 @@ def _fig7_table(fits, eq, ranges, worst, worst_sig, n_ok, n_failed, n_runs) -> l
     j = int(np.argmin(loc))
     case = "membrane (eq. 21), G_m varied"
     rows = [
-        _fig7_row("fig7_exponent_stretch_Gm",
+        table_row("fig7_exponent_stretch_Gm",
                   f"exponent k of lambda ~ G_m^k, G_m = {lo / 1e6:g}-{hi / 1e6:g} MPa "
                   f"(least squares, {fits['n']} exact roots)", case, "-",
                   PAPER_EXPONENT_STRETCH, k,
                   f"eq. (23) estimate {EQ23_EXPONENT:.3f}; the local exponent d ln(lambda)/"
                   f"d ln(G_m) goes from {kl[0]:.4f} to {kl[-1]:.4f} over the range; the paper "
                   "fits 'for high values of G_m' without giving the range"),
-        _fig7_row("fig7_exponent_stretch_Gm_eq23",
+        table_row("fig7_exponent_stretch_Gm_eq23",
                   "eq. (23) estimate of the same exponent (lambda^8 ~ T/G_m)", case, "-",
                   EQ23_EXPONENT, k,
                   "paper column: the paper's own power-law estimate (membrane against the "
                   "first enthalpic mixing term only); the exact local exponent never reaches "
                   f"it: its extreme is {loc[j]:.4f} at G_m = {Gd[j]:.3g} Pa and it tends to 0 "
                   "as G_m grows (lambda -> 1)"),
-        _fig7_row("fig7_exponent_stretch_Gm_wide",
+        table_row("fig7_exponent_stretch_Gm_wide",
                   f"the same exponent fitted over G_m = {fits['wide']['range'][0] / 1e3:g} kPa-"
                   f"{fits['wide']['range'][1] / 1e6:g} MPa ({fits['wide']['n']} roots)", case,
                   "-", PAPER_EXPONENT_STRETCH, fits["wide"]["k_stretch"],
                   "a wider range than 'high values of G_m'; abs(sigma_r) exponent over it: "
                   f"{fits['wide']['k_stress']:.4f}; the local exponent is not constant (Fig. 7j), "
                   "so the fitted value depends on the range"),
-        _fig7_row("fig7_exponent_stress_Gm",
+        table_row("fig7_exponent_stress_Gm",
                   f"exponent of abs(sigma_r) ~ G_m^k, G_m = {lo / 1e6:g}-{hi / 1e6:g} MPa "
                   "(least squares, same roots)", case, "-", PAPER_EXPONENT_STRESS, ks,
                   "the paper's 0.796 is derived, 1 + 2(-0.102), from sigma ~ G_m lambda^2 "
                   f"(lambda^-4 neglected); eq. (23) gives {1 + 2 * EQ23_EXPONENT:.3f}"),
-        _fig7_row("fig7_exponent_stress_Gm_derived",
+        table_row("fig7_exponent_stress_Gm_derived",
                   "1 + 2k: the paper's derivation of the stress exponent (sigma ~ G_m lambda^2)",
                   case, "-", PAPER_EXPONENT_STRESS, 1.0 + 2.0 * k,
                   "k fitted above; the exact fit of abs(sigma_r) (row above) also keeps lambda^-4"),
@@ -1151,12 +1123,12 @@ def _fig7_table(fits, eq, ranges, worst, worst_sig, n_ok, n_failed, n_runs) -> l
             slopes[c] = _log_slope(eq[(key, c)])
             s = eq[(key, c)]
             lam = s.column("final_stretch")
-            rows.append(_fig7_row(
+            rows.append(table_row(
                 f"fig7_log_slope_{name}:{c}",
                 f"d ln(lambda_eq) / d ln({name}) over {rng} (least squares)", c, "-", None,
                 slopes[c], f"paper: {statement}; lambda_eq from {lam.min():.4f} to "
                 f"{lam.max():.4f}"))
-        rows.append(_fig7_row(
+        rows.append(table_row(
             f"fig7_log_slope_ratio_{name}",
             f"ratio of the log-slopes d ln(lambda)/d ln({name}), constrained / free",
             "membrane-2.24MPa/free", "-", None,
@@ -1164,14 +1136,14 @@ def _fig7_table(fits, eq, ranges, worst, worst_sig, n_ok, n_failed, n_runs) -> l
         s = eq[(key, "membrane-2.24MPa")]
         sig = np.abs(s.column("final_surface_stress_Pa"))
         sig0 = abs(equilibrium_stress(s.base))
-        rows.append(_fig7_row(
+        rows.append(table_row(
             f"fig7_stress_range_{name}:membrane-2.24MPa",
             f"(max - min) / abs(sigma_r(preset)) of the final surface stress over {rng}",
             "membrane-2.24MPa", "-", None, (sig.max() - sig.min()) / sig0,
             "paper (Fig. 7 caption): 'for other parameters, the value of the stress remains "
             f"almost constant'; abs(sigma_r) from {sig.min() / 1e6:.3f} to {sig.max() / 1e6:.3f} "
             "MPa"))
-    rows.append(_fig7_row(
+    rows.append(table_row(
         "fig7_transient_vs_root",
         f"max abs(final stretch / root - 1) of the {n_ok} Fig. 7 FEM curves ({n_runs} distinct "
         f"runs, tau_end = {FIG7_TAU_END:g})", "all Fig. 7 runs", "-", None, worst,
@@ -1344,7 +1316,7 @@ def _fig7_plot(out: Path, kin, eq, fits, ranges, quick: bool) -> list[Path]:
             transform=ax.transAxes)
     fig.suptitle("Fig. 7: parametric study (membrane law eq. 21; blue free, red "
                  r"$G_m$ = 2.24 MPa; crosses: preset values)")
-    return _save(fig, out, "fig7")
+    return _save(fig, out, "fig7", tight=False)
 
 
 # --------------------------------------------------------------------- CLI ----
