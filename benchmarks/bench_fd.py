@@ -1,4 +1,4 @@
-"""Benchmarks and verification tables of the reduced J-form solver (gelswell.fd).
+"""Benchmarks and verification tables of the reduced J-form solver (gelswell.reduced.fd).
 
     .venv/bin/python benchmarks/bench_fd.py              # time per step vs grid size
     .venv/bin/python benchmarks/bench_fd.py --orders     # convergence orders (space, time)
@@ -14,8 +14,10 @@ import time
 
 import numpy as np
 
-from gelswell import equilibrium, fd, timegrid
-from gelswell.parameters import PAPER_CASES, preset
+from gelswell import stepping as timegrid
+from gelswell.model import timescale
+from gelswell.model.presets import PAPER_CASES, preset
+from gelswell.reduced import fd
 
 
 def bench_cost(sizes=(125, 250, 500, 1000), repeat=3, n_steps=60) -> None:
@@ -98,7 +100,7 @@ def presets(n_points=200) -> None:
           f"{'conservation':>12}")
     for name in PAPER_CASES:
         params = preset(name)
-        spt = equilibrium.time_unit_s(params)
+        spt = timescale.time_unit_s(params)
         tau_end = 20 * 3600 / spt
         t0 = time.perf_counter()
         res = fd.solve(params, tau_end, seconds_per_tau=spt, n_points=n_points)

@@ -14,8 +14,8 @@ import numpy as np
 
 from gelswell.api import end_tau
 from gelswell.fem.solver import solve
-from gelswell.parameters import PAPER_CASES, preset
-from gelswell.timegrid import growth_rate
+from gelswell.model.presets import PAPER_CASES, preset
+from gelswell.stepping import growth_rate
 
 HOURS = np.array([0.5, 1, 2, 5, 10, 20])
 

@@ -1,4 +1,4 @@
-"""Wall time of a transient parameter sweep: serial against ``--jobs 2`` (gelswell.sweep).
+"""Wall time of a transient parameter sweep: serial against ``--jobs 2`` (gelswell.studies.sweep).
 
     .venv/bin/python benchmarks/bench_sweep.py                 # 10 FEM cases, 20 h, 1 repeat
     .venv/bin/python benchmarks/bench_sweep.py --repeat 3      # best of 3 of each mode
@@ -7,7 +7,7 @@
 The sweep: membrane.G_m log-spaced from 0.1 to 10 MPa on the membrane-2.24MPa preset, every
 case run to ``--hours`` (default 20) at the default resolution.  Each mode runs into a fresh
 folder (nothing reused from the cache), after one warm-up run that loads the JIT-compiled
-forms.  The timings are of :func:`gelswell.sweep.run_sweep` in this process, so the parallel
+forms.  The timings are of :func:`gelswell.studies.sweep.run_sweep` in this process, so the parallel
 one includes starting the worker process (spawn, import of dolfinx).  The script also checks
 that both modes wrote the same sweep.csv, byte for byte.  The target on a 2-core machine is a
 ratio (jobs 2 / serial) of at most 0.6; only a ratio measured in one run on an otherwise idle
@@ -35,9 +35,9 @@ def main() -> None:
 
     from mpi4py import MPI
 
-    from gelswell import sweep
     from gelswell.api import simulate
-    from gelswell.parameters import preset
+    from gelswell.model.presets import preset
+    from gelswell.studies import sweep
 
     base = preset("membrane-2.24MPa")
     values = sweep.parse_values(base, "membrane.G_m", logspace=f"1e5,1e7,{args.cases}")

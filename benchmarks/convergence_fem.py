@@ -16,10 +16,10 @@ import math
 
 import numpy as np
 
-from gelswell import equilibrium, parameters
 from gelswell.api import end_tau
 from gelswell.fem.solver import solve
-from gelswell.timegrid import growth_rate
+from gelswell.model import equilibrium, parameters
+from gelswell.stepping import growth_rate
 
 
 def run(params, tau_end, spt, n_steps, first_step, n_el):

@@ -12,8 +12,9 @@ import sys
 from pathlib import Path
 
 import gelswell
-from gelswell import equilibrium, figures
-from gelswell.parameters import PAPER_CASES
+from gelswell.model import equilibrium
+from gelswell.model.presets import PAPER_CASES
+from gelswell.studies import paper as figures
 
 out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path("results") / "fig6_demo"
 out.mkdir(parents=True, exist_ok=True)

@@ -17,8 +17,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from gelswell.fitting import fit, read_curve
-from gelswell.parameters import preset
+from gelswell.model.presets import preset
+from gelswell.studies.fit import fit, read_curve
 
 DATA = Path(__file__).resolve().parent / "data"
 FILES = ("free.csv", "membrane-1.14MPa.csv", "membrane-2.24MPa.csv")

@@ -1,7 +1,7 @@
 """Shared helpers of the test suite.
 
 The reference formulas here are typed from /work/shared/MODEL.md (sections 3-6) on purpose,
-independently of ``gelswell.constitutive``: the tests compare the library against them.
+independently of ``gelswell.model.constitutive``: the tests compare the library against them.
 """
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from gelswell import constitutive as cl
-from gelswell.parameters import preset
+from gelswell.model import constitutive as cl
+from gelswell.model.presets import preset
 
 
 # ------------------------------------------------------------------ references ----

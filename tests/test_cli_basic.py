@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from gelswell import equilibrium
 from gelswell.cli import main
-from gelswell.parameters import PRESETS, preset
+from gelswell.model import equilibrium
+from gelswell.model.presets import PRESETS, preset
 
 JSON_KEYS = ("stretch", "J", "fluid_fraction", "surface_stress_Pa", "D_inf_m2_s")
 

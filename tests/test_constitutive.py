@@ -4,8 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gelswell import constitutive as cl
-from gelswell.parameters import preset
+from gelswell.model import constitutive as cl
+from gelswell.model import membrane
+from gelswell.model.presets import preset
 
 #: Deformation gradients: general (non-diagonal, one close to J = 1, one far) and diagonal.
 F_STATES = {
@@ -205,22 +206,22 @@ def test_membrane_pressure_matches_model(law, ref, strong_values):
     c = cl.Coefficients(**{**strong_values, "law": law})
     for lam in LAMS:
         expected = ref.membrane_pressure(lam, law, c.g_m, c.h_over_a)
-        assert cl.membrane_pressure(lam, c) == pytest.approx(expected, rel=1e-14, abs=1e-300)
-    assert cl.membrane_pressure(1.0, c) == 0.0  # no pressure at the reference radius
+        assert membrane.pressure(lam, c) == pytest.approx(expected, rel=1e-14, abs=1e-300)
+    assert membrane.pressure(1.0, c) == 0.0  # no pressure at the reference radius
 
 
 @pytest.mark.parametrize("law", ["none", "paper", "thin-shell"])
 def test_membrane_pressure_derivative(law, strong_values):
     c = cl.Coefficients(**{**strong_values, "law": law})
     for lam in LAMS:
-        fd = _central(lambda x: cl.membrane_pressure(x, c), lam, 1e-4)
-        assert cl.membrane_pressure_dlam(lam, c) == pytest.approx(fd, rel=1e-9, abs=1e-14)
+        fd = _central(lambda x: membrane.pressure(x, c), lam, 1e-4)
+        assert membrane.pressure_dlam(lam, c) == pytest.approx(fd, rel=1e-9, abs=1e-14)
 
 
 def test_unknown_membrane_law_in_coefficients(strong_values):
     c = cl.Coefficients(**{**strong_values, "law": "rubber"})
     with pytest.raises(ValueError, match="rubber"):
-        cl.membrane_pressure(1.2, c)
+        membrane.pressure(1.2, c)
 
 
 def test_thin_shell_law_is_virtual_work_of_neo_hookean_shell(strong_values):
@@ -241,7 +242,7 @@ def test_thin_shell_law_is_virtual_work_of_neo_hookean_shell(strong_values):
     for lam in (1.02, 1.3, 1.56, 1.9, 3.0):
         dE = _central(shell_energy, lam, 1e-4)
         P = dE / (4 * np.pi * a**3 * lam**2)
-        assert cl.membrane_pressure(lam, c) == pytest.approx(P, rel=1e-9)
+        assert membrane.pressure(lam, c) == pytest.approx(P, rel=1e-9)
         assert P == pytest.approx(h_over_a * _central(W, lam, 1e-4) / lam**2, rel=1e-12)
 
 
@@ -257,17 +258,17 @@ def test_paper_law_is_not_the_thin_shell_virtual_work(strong_values):
                                "law": "thin-shell"})
     for lam in (1.3, 1.56, 1.9, 3.0):
         P_vw = h_over_a * _central(lambda x: g_m / 2 * (2 * x**2 + x**-4 - 3), lam, 1e-4) / lam**2
-        P_paper = cl.membrane_pressure(lam, paper)
+        P_paper = membrane.pressure(lam, paper)
         assert P_paper != pytest.approx(P_vw, rel=1e-2)
         assert P_paper == pytest.approx(lam**3 * P_vw, rel=1e-9)
-        assert cl.membrane_pressure(lam, shell) == pytest.approx(P_vw, rel=1e-9)
+        assert membrane.pressure(lam, shell) == pytest.approx(P_vw, rel=1e-9)
 
 
 # ------------------------------------------------------------------- UFL ----
 @pytest.fixture(scope="module")
 def dolfinx_mesh():
-    from mpi4py import MPI
     from dolfinx import mesh
+    from mpi4py import MPI
     return mesh.create_unit_interval(MPI.COMM_WORLD, 2)
 
 
@@ -308,7 +309,7 @@ def test_constitutive_functions_work_with_ufl(dolfinx_mesh, paper_coeffs):
         "W_hat": (cl.W_hat(F, mu_c, c), cl.W_hat(Fn, mu, c)),
         "mu_mix": (cl.mu_mix(J, c), cl.mu_mix(np.linalg.det(Fn), c)),
         "permeability": (cl.permeability(J, c), cl.permeability(np.linalg.det(Fn), c)),
-        "membrane": (cl.membrane_pressure(lam, c), cl.membrane_pressure(1.56, c)),
+        "membrane": (membrane.pressure(lam, c), membrane.pressure(1.56, c)),
     }
     for name, (u_expr, value) in scalars.items():
         assert _assemble_scalar(msh, u_expr) == pytest.approx(value, rel=1e-12), name
@@ -339,8 +340,8 @@ def test_ufl_coefficients_as_constants(dolfinx_mesh, paper_coeffs):
                                                                        rel=1e-12)
     np.testing.assert_allclose(_assemble_tensor(msh, cl.nominal_stress(F, mu, cu)),
                                cl.nominal_stress(Fn, mu, c), rtol=1e-11, atol=1e-14)
-    assert _assemble_scalar(msh, cl.membrane_pressure(ufl.as_ufl(1.7), cu)) == pytest.approx(
-        cl.membrane_pressure(1.7, c), rel=1e-12)
+    assert _assemble_scalar(msh, membrane.pressure(ufl.as_ufl(1.7), cu)) == pytest.approx(
+        membrane.pressure(1.7, c), rel=1e-12)
 
 
 def test_ufl_log_floor_guard(dolfinx_mesh, paper_coeffs):
@@ -349,6 +350,7 @@ def test_ufl_log_floor_guard(dolfinx_mesh, paper_coeffs):
     for J <= 1, as a Newton iterate may be)."""
     import dataclasses
     import math
+
     import ufl
     from dolfinx import fem
     msh = dolfinx_mesh

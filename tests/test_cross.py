@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gelswell import equilibrium
 from gelswell.api import simulate
-from gelswell.parameters import PAPER_CASES, preset
+from gelswell.model import equilibrium
+from gelswell.model.presets import PAPER_CASES, preset
 
 HOURS = np.array([0.5, 1, 2, 5, 10, 15])
 

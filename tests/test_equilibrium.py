@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from gelswell import constitutive as cl
-from gelswell import equilibrium
-from gelswell.parameters import K_B, PRESETS, preset
+from gelswell.model import constitutive as cl
+from gelswell.model import equilibrium, timescale
+from gelswell.model.parameters import K_B
+from gelswell.model.presets import PRESETS, preset
 
 MEMBRANE_PRESETS = [p for p in PRESETS if p.startswith("membrane")]
 
@@ -150,20 +151,20 @@ def test_time_units(name):
     a, D0, beta = params.geometry.a, params.material.D0, params.material.beta
     J = equilibrium.solve(params).J
     D_inf = D0 * (J - 1) / J * J**beta
-    assert equilibrium.time_unit_s(params, "physical") == pytest.approx(a**2 / D0, rel=1e-14)
-    assert equilibrium.time_unit_s(params, "paper") == pytest.approx(a**2 / D_inf, rel=1e-12)
+    assert timescale.time_unit_s(params, "physical") == pytest.approx(a**2 / D0, rel=1e-14)
+    assert timescale.time_unit_s(params, "paper") == pytest.approx(a**2 / D_inf, rel=1e-12)
     # the default is numerics.time_scale ("paper")
     assert params.numerics.time_scale == "paper"
-    assert equilibrium.time_unit_s(params) == equilibrium.time_unit_s(params, "paper")
+    assert timescale.time_unit_s(params) == timescale.time_unit_s(params, "paper")
     phys = params.with_values({"numerics.time_scale": "physical"})
-    assert equilibrium.time_unit_s(phys) == equilibrium.time_unit_s(params, "physical")
+    assert timescale.time_unit_s(phys) == timescale.time_unit_s(params, "physical")
 
 
 def test_time_unit_values():
     free = preset("free")
     # a^2/D0 = (2 mm)^2 / 5.76e-11 m^2/s = 6.94e4 s, about 19.3 h
-    assert equilibrium.time_unit_s(free, "physical") == pytest.approx(4e-6 / 5.76e-11, rel=1e-12)
+    assert timescale.time_unit_s(free, "physical") == pytest.approx(4e-6 / 5.76e-11, rel=1e-12)
     # a^2/D_inf with the paper's D_inf = 1.02e-8 m^2/s: about 392 s
-    assert equilibrium.time_unit_s(free, "paper") == pytest.approx(4e-6 / 1.02e-8, rel=0.02)
+    assert timescale.time_unit_s(free, "paper") == pytest.approx(4e-6 / 1.02e-8, rel=0.02)
     with pytest.raises(ValueError, match="bogus"):
-        equilibrium.time_unit_s(free, "bogus")
+        timescale.time_unit_s(free, "bogus")

@@ -1,4 +1,4 @@
-"""The reduced J-form finite-volume solver (gelswell.fd) against independent references.
+"""The reduced J-form finite-volume solver (gelswell.reduced.fd) against independent references.
 
 * the exact equilibrium root (late-time limit, MODEL.md section 6);
 * the water balance (absorbed volume from the hoop stretch vs. time integral of the
@@ -17,9 +17,11 @@ import numpy as np
 import pytest
 
 import gelswell
-from gelswell import constitutive as cl
-from gelswell import equilibrium, fd, timegrid
-from gelswell.parameters import PAPER_CASES, preset
+from gelswell import stepping as timegrid
+from gelswell.model import constitutive as cl
+from gelswell.model import equilibrium, membrane, timescale
+from gelswell.model.presets import PAPER_CASES, preset
+from gelswell.reduced import fd
 from gelswell.results import PROFILE_FIELDS, SwellingResult
 
 #: tau (= D0 t / a^2) after which the surface stretch has converged to better than 1e-6
@@ -192,7 +194,7 @@ def test_result_contract_api_dispatch_and_files(tmp_path):
     params = preset("membrane-1.14MPa")
     res = gelswell.simulate(params, solver="fd", hours=2.0, out_dir=tmp_path, n_points=30,
                             n_steps=30)
-    spt = equilibrium.time_unit_s(params)
+    spt = timescale.time_unit_s(params)
     assert res.solver == "fd" and res.time_scale == "paper"
     assert res.seconds_per_tau == spt
     assert res.time_s[-1] == pytest.approx(2 * 3600.0)
@@ -206,7 +208,7 @@ def test_result_contract_api_dispatch_and_files(tmp_path):
     c = cl.Coefficients.from_parameters(params)
     unit = params.material.stress_unit
     lam = res.stretch
-    assert np.allclose(res.surface_stress_Pa, -cl.membrane_pressure(lam, c) * unit)
+    assert np.allclose(res.surface_stress_Pa, -membrane.pressure(lam, c) * unit)
     assert np.allclose(res.surface_osmotic_normalised, -res.surface_pore_normalised)
     prof = {k: v[-1] for k, v in res.profiles.items()}
     mix = cl.mu_mix(prof["J"], c)

@@ -7,11 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from gelswell import equilibrium
 from gelswell.api import end_tau, simulate
-from gelswell.fem.solver import SolverFailure, solve
-from gelswell.parameters import PAPER_CASES, preset
-from gelswell.timegrid import growth_rate
+from gelswell.errors import SolverFailure
+from gelswell.fem.solver import solve
+from gelswell.model import equilibrium
+from gelswell.model.presets import PAPER_CASES, preset
+from gelswell.stepping import growth_rate
 
 
 def _coarse(name, **extra):

@@ -1,4 +1,4 @@
-"""gelswell.fitting: fitting the model to measured swelling curves (``gelswell fit``).
+"""gelswell.studies.fit: fitting the model to measured swelling curves (``gelswell fit``).
 
 The truth is known: synthetic curves are made here from the model at the paper's
 parameters (chi0 = 0.49, chi1 = 0.04, D0 = 5.76e-11 m^2/s) with 1 % multiplicative noise
@@ -14,11 +14,12 @@ import math
 import numpy as np
 import pytest
 
-from gelswell import equilibrium
-from gelswell import fitting as F
 from gelswell.api import simulate
 from gelswell.cli import main
-from gelswell.parameters import PAPER_CASES, PRESETS, ParameterError, load, preset
+from gelswell.errors import ParameterError
+from gelswell.model import equilibrium, timescale
+from gelswell.model.presets import PAPER_CASES, PRESETS, load, preset
+from gelswell.studies import fit as F
 
 TIMES_H = np.concatenate([[0.0, 1 / 6, 2 / 6, 0.5, 2 / 3, 5 / 6, 1.0, 1.5, 2.0, 2.5, 3.0],
                           np.arange(4.0, 21.0)])
@@ -57,7 +58,7 @@ def test_fast_equilibrium_and_time_unit_equal_the_library_ones():
             p = preset(name).with_values({"numerics.time_scale": scale})
             assert F.equilibrium_stretch(p) == pytest.approx(equilibrium.solve(p).stretch,
                                                              rel=1e-14)
-            assert F.seconds_per_tau(p) == pytest.approx(equilibrium.time_unit_s(p), rel=1e-12)
+            assert F.seconds_per_tau(p) == pytest.approx(timescale.time_unit_s(p), rel=1e-12)
 
 
 def test_D0_is_a_pure_time_scale():
@@ -71,8 +72,8 @@ def test_D0_is_a_pure_time_scale():
     np.testing.assert_allclose(a.stretch, b.stretch, rtol=0, atol=1e-13)
     for scale in ("paper", "physical"):
         ps, qs = (x.with_values({"numerics.time_scale": scale}) for x in (p, q))
-        assert equilibrium.time_unit_s(qs) * 2.3e-11 == pytest.approx(
-            equilibrium.time_unit_s(ps) * 5.76e-11, rel=1e-13)
+        assert timescale.time_unit_s(qs) * 2.3e-11 == pytest.approx(
+            timescale.time_unit_s(ps) * 5.76e-11, rel=1e-13)
 
 
 # ------------------------------------------------------------------ recovery ----

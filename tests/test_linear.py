@@ -1,4 +1,4 @@
-"""Tanaka-Fillmore linear model (gelswell.linear): series, eigen-expansion, numerical solver,
+"""Tanaka-Fillmore linear model (gelswell.reduced.tanaka_fillmore): series, eigen-expansion, numerical solver,
 fit and CLI.
 
 References are independent of the code under test where possible: the free series is
@@ -15,9 +15,9 @@ import pytest
 from scipy.optimize import brentq
 from scipy.special import spherical_jn
 
-from gelswell import linear as L
-from gelswell.cli import build_parser, main, _register_extra
-from gelswell.parameters import ParameterError
+from gelswell.cli import build_parser, main
+from gelswell.errors import ParameterError
+from gelswell.reduced import tanaka_fillmore as L
 from gelswell.results import SwellingResult, read_history_csv
 
 
@@ -252,7 +252,7 @@ def test_fit_rejects_bad_series():
 
 # ------------------------------------------------------------------------ CLI ----
 def test_linear_command_is_registered():
-    _register_extra()
+
     parser = build_parser()
     args = parser.parse_args(["linear", "--initial-radius", "1e-3", "--final-radius", "2e-3",
                               "--D", "1e-9"])

@@ -6,7 +6,7 @@ import pytest
 from mpi4py import MPI
 
 from gelswell.fem.solver import solve
-from gelswell.parameters import preset
+from gelswell.model.presets import preset
 
 
 @pytest.mark.mpi

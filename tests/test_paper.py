@@ -5,8 +5,10 @@ import json
 
 import pytest
 
-from gelswell import cli, equilibrium, figures
-from gelswell.parameters import PAPER_CASES, preset
+from gelswell import cli
+from gelswell.model import equilibrium
+from gelswell.model.presets import PAPER_CASES, preset
+from gelswell.studies import paper as figures
 
 
 @pytest.fixture(scope="module")
@@ -104,6 +106,7 @@ def test_pressures_exponents_and_ratios(table):
 
 def test_power_law_fit_recovers_a_known_exponent():
     import numpy as np
+
     from gelswell.results import SwellingResult
     t = np.geomspace(1e-6, 20, 200) * 3600.0
     lam = 1.0 + np.minimum(0.01 + 0.5 * (t / 3600.0) ** 0.5, 2.0)
@@ -135,6 +138,7 @@ def test_tf_fits_follow_the_full_model(table, paper_dir):
     shape, so only to 25 %: a check of the units and of the final-size sphere), and the curve
     drawn in Fig. 8 (exact modes) is the fitted one and matches the numerical TF solver."""
     import math
+
     from scipy.optimize import brentq
     assert table["tf_rms_residual:free"]["computed"] < 0.03
     for case in ("membrane-1.14MPa", "membrane-2.24MPa"):

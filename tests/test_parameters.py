@@ -5,8 +5,11 @@ import dataclasses
 
 import pytest
 
-from gelswell import parameters as P
-from gelswell.parameters import ParameterError, load, parse_set, preset
+from gelswell.errors import ParameterError
+from gelswell.model import parameters as P
+from gelswell.model import presets
+from gelswell.model.parameters import parse_set
+from gelswell.model.presets import load, preset
 
 #: (preset, key, value) triples that must be rejected, the value as a --set string.
 #: The membrane values need a preset with a membrane (on "free" they are refused as ignored).
@@ -163,7 +166,7 @@ def test_non_integer_for_integer_field():
 def test_unknown_preset():
     with pytest.raises(ParameterError, match="'bad'") as exc:
         preset("bad")
-    for name in P.PRESETS:
+    for name in presets.PRESETS:
         assert name in str(exc.value)
 
 
@@ -181,7 +184,7 @@ def test_membrane_value_on_free_preset_is_refused():
 
 
 # -------------------------------------------------------------- round trip ----
-@pytest.mark.parametrize("name", P.PRESETS)
+@pytest.mark.parametrize("name", presets.PRESETS)
 def test_toml_round_trip(name, tmp_path):
     p = preset(name)
     f = tmp_path / "params.toml"
@@ -221,11 +224,11 @@ def test_override_order_preset_then_config_then_set(tmp_path):
 
 # ----------------------------------------------------------------- presets ----
 def test_preset_names():
-    assert set(P.PRESETS) == {
+    assert set(presets.PRESETS) == {
         "free", "membrane-1.14MPa", "membrane-2.24MPa", "free-constant-chi",
         "membrane-1.14MPa-constant-chi", "membrane-2.24MPa-constant-chi"}
-    assert len(P.PRESETS) == 6
-    assert P.PAPER_CASES == ("free", "membrane-1.14MPa", "membrane-2.24MPa")
+    assert len(presets.PRESETS) == 6
+    assert presets.PAPER_CASES == ("free", "membrane-1.14MPa", "membrane-2.24MPa")
 
 
 def test_paper_values_in_presets():

@@ -1,4 +1,4 @@
-"""Parameter sweeps (gelswell.sweep): parallel runs give the same sweep.csv, the cache survives
+"""Parameter sweeps (gelswell.studies.sweep): parallel runs give the same sweep.csv, the cache survives
 a killed run, failures are rows, transient final values equal the exact roots, the fitted G_m
 exponents equal an independent computation, and bad input is refused before anything runs."""
 from __future__ import annotations
@@ -17,9 +17,11 @@ from mpi4py import MPI
 from scipy.optimize import brentq
 
 import gelswell.fem.solver  # noqa: F401  (PETSc initialised on every rank, collectively)
-from gelswell import figures, sweep
 from gelswell.cli import main
-from gelswell.parameters import K_B, preset
+from gelswell.model.parameters import K_B
+from gelswell.model.presets import preset
+from gelswell.studies import paper as figures
+from gelswell.studies import sweep
 
 KEY = "membrane.G_m"
 GM = [1e5, 1e6, 3e6, 1e7]

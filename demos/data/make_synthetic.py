@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gelswell.fitting import _membrane_section, synthetic_curve
-from gelswell.parameters import PAPER_CASES, preset
+from gelswell.model.presets import PAPER_CASES, preset
+from gelswell.studies.fit import _membrane_section, synthetic_curve
 
 HERE = Path(__file__).resolve().parent
 SEED = 20240601

@@ -1,14 +1,19 @@
-"""gelswell: swelling of free and membrane-constrained hydrogel spheres.
+"""gelswell: swelling of free and membrane-constrained hydrogels.
 
 Nonlinear poroelasticity (Flory-Huggins mixing with concentration-dependent chi,
 neo-Hookean network, deformation-dependent Darcy permeability), solved in FEniCSx as a mixed
 displacement / chemical-potential problem, and cross-checked by a reduced finite-difference
-solver and the exact equilibrium.
+solver and the exact equilibrium.  The model: docs/model.md; the map of the code:
+docs/design.md.
 """
 __version__ = "0.2.0"
 
-from .parameters import (PAPER_CASES, PRESETS, Parameters, ParameterError, load,  # noqa: F401
-                         preset)
-from .equilibrium import solve as equilibrium_state  # noqa: F401
-from .results import SwellingResult  # noqa: F401
-from .api import simulate  # noqa: F401
+from gelswell.api import simulate
+from gelswell.errors import ParameterError, SolverFailure
+from gelswell.model.equilibrium import solve as equilibrium_state
+from gelswell.model.parameters import Parameters
+from gelswell.model.presets import PAPER_CASES, PRESETS, load, preset
+from gelswell.results import SwellingResult
+
+__all__ = ["PAPER_CASES", "PRESETS", "ParameterError", "Parameters", "SolverFailure",
+           "SwellingResult", "equilibrium_state", "load", "preset", "simulate"]

@@ -10,12 +10,13 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 
-from . import equilibrium
-from .parameters import ParameterError, Parameters
-from .results import SwellingResult
+from gelswell.errors import ParameterError
+from gelswell.model import timescale
+from gelswell.model.parameters import Parameters
+from gelswell.results import SwellingResult
 
 #: solver name -> module implementing ``solve(params, tau_end, *, seconds_per_tau, ...)``
-SOLVERS = {"fem": "gelswell.fem.solver", "fd": "gelswell.fd"}
+SOLVERS = {"fem": "gelswell.fem.solver", "fd": "gelswell.reduced.fd"}
 
 
 def end_tau(params: Parameters, *, t_end: float | None = None, hours: float | None = None,
@@ -24,7 +25,7 @@ def end_tau(params: Parameters, *, t_end: float | None = None, hours: float | No
     given = [x is not None for x in (t_end, hours, tau_end)]
     if sum(given) > 1:
         raise ParameterError("give only one of t_end (s), hours and tau_end.")
-    spt = equilibrium.time_unit_s(params)
+    spt = timescale.time_unit_s(params)
     if tau_end is None:
         seconds = t_end if t_end is not None else 3600.0 * (20.0 if hours is None else hours)
         if not seconds > 0:

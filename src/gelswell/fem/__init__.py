@@ -1,1 +1,1 @@
-"""The FEniCSx solver: mixed (u, mu) sphere, PETSc SNES, theta-method (Crank-Nicolson)."""
+"""The FEniCSx solver: mixed (u, mu) problem, PETSc SNES, theta-method (Crank-Nicolson)."""

@@ -16,10 +16,11 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from .. import constitutive as cl
-from ..parameters import Parameters
-from . import compat
-from .geometry import Sphere1D
+from gelswell.fem import compat
+from gelswell.geometry.radial import Sphere1D
+from gelswell.model import constitutive as cl
+from gelswell.model import membrane
+from gelswell.model.parameters import Parameters
 
 SURFACE, CENTRE = 1, 2
 
@@ -82,7 +83,7 @@ def build(msh, params: Parameters, facet_tags) -> MixedProblem:
     R_mech = ufl.inner(s, geom.dF(v)) * wgt * dx
     if c.law != "none":
         lam_s = 1 + u  # lambda_t at rho = 1
-        R_mech += lam_s**2 * cl.membrane_pressure(lam_s, c) * v * ds(SURFACE)  # Robin traction, section 5
+        R_mech += lam_s**2 * membrane.pressure(lam_s, c) * v * ds(SURFACE)  # Robin traction, section 5
 
     # solvent: Darcy flux with the mobility tensor M = (D/D0)(J-1) C^-1 (eq. 14-15)
     flux = ufl.dot(cl.mobility(F, c), geom.grad(mu))

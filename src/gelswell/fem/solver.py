@@ -6,7 +6,7 @@ its Jacobian from UFL.  Options live under the prefix ``gelswell_``, so
 
 Time stepping (MODEL.md section 8): theta-method on the flux, theta = 1/2 by default,
 ``numerics.n_startup`` backward-Euler steps first (Rannacher start-up), geometrically growing
-steps (:mod:`gelswell.timegrid`).  A step whose SNES fails is retried with half the step;
+steps (:mod:`gelswell.stepping`).  A step whose SNES fails is retried with half the step;
 after ``numerics.max_cutbacks`` halvings the run stops with :class:`SolverFailure`, whose
 message says at which time, and the partial result is saved.
 """
@@ -21,14 +21,14 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-
-from .. import constitutive as cl
-from .. import equilibrium
-from ..parameters import Parameters
-from ..results import RunRecorder, SolverFailure, SwellingResult  # noqa: F401 (re-exported)
-from ..timegrid import MERGE, StepRejected, march, output_times, time_grid
-from . import compat
-from .problem import CENTRE, SURFACE, build
+from gelswell.errors import SolverFailure  # noqa: F401 (re-exported)
+from gelswell.fem import compat
+from gelswell.fem.problem import CENTRE, SURFACE, build
+from gelswell.model import constitutive as cl
+from gelswell.model import equilibrium
+from gelswell.model.parameters import Parameters
+from gelswell.results import RunRecorder, SwellingResult
+from gelswell.stepping import MERGE, StepRejected, march, output_times, time_grid
 
 OPTIONS_PREFIX = "gelswell_"
 #: Newton iterates keep J above 1 + GUARD_FRACTION (J0 - 1) (see DomainGuard)

@@ -86,8 +86,8 @@ from scipy.linalg import solveh_banded
 from scipy.optimize import brentq, least_squares
 from scipy.special import erfcx, spherical_jn
 
-from .parameters import ParameterError
-from .results import SwellingResult, _jsonable
+from gelswell.errors import ParameterError
+from gelswell.results import SwellingResult, jsonable
 
 #: Numerical solver defaults (see :func:`surface_numerical`): with them the surface
 #: displacement matches the free series to a few 1e-7 of the change for tau >= 1e-3.
@@ -231,7 +231,7 @@ class TFParameters:
 
     def to_dict(self) -> dict[str, Any]:
         return {
-            "model": "Tanaka-Fillmore linear (gelswell.linear)",
+            "model": "Tanaka-Fillmore linear (gelswell.reduced.tanaka_fillmore)",
             "initial_radius_m": self.initial_radius,
             "final_radius_m": self.final_radius,
             "reference_radius_m": self.initial_radius,
@@ -624,8 +624,8 @@ class TFFit:
         return solve_tf(self.params, **kwargs)
 
     def to_dict(self) -> dict[str, Any]:
-        return _jsonable({
-            "model": "Tanaka-Fillmore linear (gelswell.linear.fit_tf)",
+        return jsonable({
+            "model": "Tanaka-Fillmore linear (gelswell.reduced.tanaka_fillmore.fit_tf)",
             "constrained": self.constrained,
             "D": self.D, "D_stderr": self.D_stderr,
             "membrane_ratio": self.membrane_ratio,
@@ -1111,7 +1111,7 @@ def _cmd_fit(args) -> int:
         d = fit.to_dict()
         d.update({"source": meta["path"], "length_unit": unit, "D_unit": dunit, "radii": note})
         with open(out / "fit.json", "w") as fh:
-            json.dump(_jsonable(d), fh, indent=2)
+            json.dump(jsonable(d), fh, indent=2)
         print(f"  fit written to {out / 'fit.json'}")
     return 0
 

@@ -14,12 +14,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from ..errors import EquilibriumError
 from . import constitutive as cl
+from . import membrane
 from .parameters import Parameters
-
-
-class EquilibriumError(RuntimeError):
-    """No equilibrium root was found (should not happen for physical parameters)."""
 
 
 @dataclass(frozen=True)
@@ -44,12 +42,12 @@ class EquilibriumState:
 def residual(lam, c: cl.Coefficients):
     """mu at the surface of the homogeneous state of stretch lam (in kT); zero at equilibrium."""
     J = lam**3
-    return cl.mu_mix(J, c) + c.n * (lam**2 - 1) / lam**3 + cl.membrane_pressure(lam, c)
+    return cl.mu_mix(J, c) + c.n * (lam**2 - 1) / lam**3 + membrane.pressure(lam, c)
 
 
 def residual_dlam(lam, c: cl.Coefficients):
     return (cl.dmu_mix_dJ(lam**3, c) * 3 * lam**2 + c.n * (-lam**-2 + 3 * lam**-4)
-            + cl.membrane_pressure_dlam(lam, c))
+            + membrane.pressure_dlam(lam, c))
 
 
 def equilibrium_stretch(c: cl.Coefficients, lam_max: float = 1e3) -> float:
@@ -78,7 +76,7 @@ def solve(params: Parameters) -> EquilibriumState:
     lam = equilibrium_stretch(c)
     J = lam**3
     unit = params.material.stress_unit
-    P_m = float(cl.membrane_pressure(lam, c))
+    P_m = float(membrane.pressure(lam, c))
     mix = float(cl.mu_mix(J, c))
     return EquilibriumState(
         stretch=lam,
@@ -94,17 +92,3 @@ def solve(params: Parameters) -> EquilibriumState:
         residual=float(residual(lam, c)),
         chi=float(cl.chi(J, c)),
     )
-
-
-def time_unit_s(params: Parameters, time_scale: str | None = None) -> float:
-    """Seconds per unit of tau = D0 t / a^2 under the chosen time scale (MODEL.md section 7).
-
-    ``paper``: a^2 / D(J_inf) (the paper's case-dependent unit); ``physical``: a^2 / D0.
-    """
-    scale = time_scale or params.numerics.time_scale
-    a2 = params.geometry.a**2
-    if scale == "physical":
-        return a2 / params.material.D0
-    if scale == "paper":
-        return a2 / solve(params).D_inf_m2_s
-    raise ValueError(f"unknown time scale {scale!r}")

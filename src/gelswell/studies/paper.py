@@ -2,12 +2,12 @@
 
     gelswell paper [--out DIR] [--quick]
 
-runs the paper's three cases (:data:`gelswell.parameters.PAPER_CASES`) and their constant-chi
+runs the paper's three cases (:data:`gelswell.model.parameters.PAPER_CASES`) and their constant-chi
 variants (:data:`CONSTANT_CHI_CASES`: chi1 = 0, alpha = 220, paper section 7.1) with the FEM
 solver to 20 h under the paper's time scale (MODEL.md section 7), saves each case's outputs
 (``DIR/CASE/history.csv``, ``profiles.npz``, ``summary.json``), fits the Tanaka-Fillmore
 linear model to the three full-model histories (:func:`tf_fits`, paper section 7.2), runs the
-parametric study of Fig. 7 (:func:`gelswell.sweep.paper_fig7`), draws ``fig3`` ... ``fig8``
+parametric study of Fig. 7 (:func:`gelswell.studies.sweep.paper_fig7`), draws ``fig3`` ... ``fig8``
 (PNG and PDF) and writes ``paper_table.md`` / ``paper_table.csv``: every number the paper
 reports (MODEL.md section 9) next to the computed one.
 
@@ -34,8 +34,9 @@ from typing import Mapping
 
 import numpy as np
 
-from .parameters import PAPER_CASES, ParameterError, preset
-from .results import SwellingResult
+from gelswell.errors import ParameterError
+from gelswell.model.presets import PAPER_CASES, preset
+from gelswell.results import SwellingResult
 
 #: Reduced resolution of ``--quick`` (coarser meshes struggle with the initial jump).
 QUICK_VALUES = {"numerics.n_elements": 120, "numerics.n_steps": 120}
@@ -88,7 +89,7 @@ def case_parameters(name: str, quick: bool = False):
 def run_cases(out: str | Path | None = None, *, quick: bool = False, hours: float = 20.0,
               progress: bool = True, cases=PAPER_CASES) -> dict[str, SwellingResult]:
     """Run the paper's cases with the FEM solver; save each into ``out/CASE`` if given."""
-    from .api import simulate
+    from gelswell.api import simulate
     results = {}
     for i, name in enumerate(cases, 1):
         t0 = time.perf_counter()
@@ -111,7 +112,7 @@ def load_cases(out: str | Path, cases=PAPER_CASES) -> dict[str, SwellingResult]:
 
 def _is_root() -> bool:
     try:
-        from .mpi import is_root
+        from gelswell.mpi import is_root
         return is_root()
     except Exception:  # pragma: no cover
         return True
@@ -142,7 +143,7 @@ def power_law_fit(res: SwellingResult) -> dict:
 
 def _equilibria(results: Mapping[str, SwellingResult]):
     """Exact final states of the cases (the root does not depend on the numerics)."""
-    from . import equilibrium
+    from gelswell.model import equilibrium
     for name in results:
         if name not in PAPER_CASES + CONSTANT_CHI_CASES:
             raise ParameterError(f"unknown case {name!r}: the paper table needs one of "
@@ -157,7 +158,7 @@ def _dry_radius(res: SwellingResult) -> float:
 
 def tf_fit(res: SwellingResult, *, final_radius: str = TF_FINAL_RADIUS,
            n_points: int = TF_FIT_POINTS):
-    """Fit the Tanaka-Fillmore model (:func:`gelswell.linear.fit_tf`) to a surface history.
+    """Fit the Tanaka-Fillmore model (:func:`gelswell.reduced.tanaka_fillmore.fit_tf`) to a surface history.
 
     As in the paper (section 7.2) the initial and final radii are given: the initial radius is
     the computed one at t = 0 (``a_dry lambda(0)``, lambda(0) = J0^(1/3)), the final one the
@@ -167,7 +168,7 @@ def tf_fit(res: SwellingResult, *, final_radius: str = TF_FINAL_RADIUS,
     membrane number ``E_m/K``; a free case ``D`` alone.  Lengths in m, ``D`` in m^2/s (the
     TF ``D`` lives on the final-size sphere: it is not the nonlinear ``D(J)``).
     """
-    from . import linear
+    from gelswell.reduced import tanaka_fillmore as linear
     if final_radius not in ("root", "last"):
         raise ParameterError(f"unknown final radius {final_radius!r}: choose 'root' or 'last'.")
     a_dry = _dry_radius(res)
@@ -188,7 +189,7 @@ def tf_fits(results: Mapping[str, SwellingResult], **kwargs) -> dict:
 
 def tf_stretch(fit, time_s, dry_radius: float) -> np.ndarray:
     """The fitted TF surface radius over ``dry_radius`` at ``time_s`` (exact modes)."""
-    from . import linear
+    from gelswell.reduced import tanaka_fillmore as linear
     a0, a = fit.initial_radius, fit.final_radius
     modes = linear.surface_modes(fit.beta, linear.fit_n_modes(fit.beta))
     v = modes(fit.D * np.asarray(time_s, dtype=float) / a**2)
@@ -310,7 +311,7 @@ def constant_chi_rows(results: Mapping[str, SwellingResult],
                       constant_chi: Mapping[str, SwellingResult]) -> list[dict]:
     """Final stretches of the constant-chi variants (paper section 7.1: chi1 = 0, alpha = 220,
     'closely resembles' the full model; the paper's values are its measured final sizes)."""
-    from . import equilibrium
+    from gelswell.model import equilibrium
     eq = _equilibria(constant_chi)
     rows = []
     for name, res in constant_chi.items():
@@ -718,7 +719,7 @@ def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
     cchi = run_cases(out, quick=quick, progress=progress, cases=CONSTANT_CHI_CASES)
     paths, extra = [], []
     if fig7:
-        from .sweep import paper_fig7
+        from gelswell.studies.sweep import paper_fig7
         made7 = paper_fig7(out, quick=quick, progress=progress, jobs=jobs)
         paths += list(made7.get("paths", []))
         extra = list(made7.get("rows", []))
@@ -732,7 +733,7 @@ def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
 
 # ----------------------------------------------------------------------- CLI ----
 def cmd_paper(args) -> int:
-    from .fem.solver import SolverFailure
+    from gelswell.errors import SolverFailure
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ParameterError(f"--out {str(out)!r} exists and is not a folder.")

@@ -83,7 +83,7 @@ def march(grid: np.ndarray, *, theta: float, n_startup: int, max_cutbacks: int, 
 
     ``stats`` counts ``steps``, ``rejected`` (failed attempts) and ``cutbacks`` (halvings).
     """
-    from .results import SolverFailure
+    from gelswell.errors import SolverFailure
     tau = 0.0
     snapshot(tau)
     last_snapshot, next_output = tau, 0

@@ -60,9 +60,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from . import __version__
-from .figures import _plt, _save, table_row
-from .parameters import ParameterError, Parameters, preset, split_key
+from gelswell import __version__
+from gelswell.errors import ParameterError
+from gelswell.model.parameters import Parameters, split_key
+from gelswell.model.presets import preset
+from gelswell.studies.paper import _plt, _save, table_row
 
 #: ``solver`` values: the two transient solvers and the exact final state.
 SOLVERS = ("fem", "fd", "equilibrium")
@@ -203,7 +205,7 @@ def case_digest(params: Parameters, solver: str, tau_end: float | None) -> str:
 
 
 def _end(params: Parameters, solver: str, hours, tau_end) -> float | None:
-    from .api import end_tau
+    from gelswell.api import end_tau
     if solver == "equilibrium":
         return None
     if tau_end is not None:
@@ -214,7 +216,7 @@ def _end(params: Parameters, solver: str, hours, tau_end) -> float | None:
 def _plan(base: Parameters, key: str, values: Sequence, solver: str, hours, tau_end,
           cache_dir: Path | None, label_prefix: str = "") -> list[_Task]:
     """Parameters and cache folder of every case; ParameterError for bad input."""
-    from .equilibrium import EquilibriumError
+    from gelswell.errors import EquilibriumError
     if solver not in SOLVERS:
         raise ParameterError(f"unknown solver {solver!r}: choose one of " + ", ".join(SOLVERS)
                              + ".")
@@ -271,16 +273,16 @@ def _load_case(case_dir: Path, solver: str):
     if not (case_dir / "case.json").exists():
         return None
     if solver == "equilibrium":
-        from .equilibrium import EquilibriumState
+        from gelswell.model.equilibrium import EquilibriumState
         data = json.loads((case_dir / "equilibrium.json").read_text())
         return EquilibriumState(**data["state"])
-    from .results import SwellingResult
+    from gelswell.results import SwellingResult
     return SwellingResult.load(case_dir)
 
 
 def _write_case(task: _Task, result, final: Path, partial: bool = False) -> Path:
     """Write the case into a hidden temporary folder, then rename it (atomic)."""
-    from .results import _jsonable
+    from gelswell.results import jsonable
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.parent / f".tmp-{final.name}-{socket.gethostname()}-{os.getpid()}"
     if tmp.exists():
@@ -288,10 +290,10 @@ def _write_case(task: _Task, result, final: Path, partial: bool = False) -> Path
     tmp.mkdir()
     if task.solver == "equilibrium":
         (tmp / "equilibrium.json").write_text(json.dumps(
-            _jsonable(dict(state=result.as_dict(), parameters=task.params.to_dict())), indent=2))
+            jsonable(dict(state=result.as_dict(), parameters=task.params.to_dict())), indent=2))
     else:
         result.save(tmp)
-    (tmp / "case.json").write_text(json.dumps(_jsonable(dict(
+    (tmp / "case.json").write_text(json.dumps(jsonable(dict(
         label=task.label, solver=task.solver, tau_end=task.tau_end, gelswell=__version__,
         parameters_key=task.params.key(), partial=partial)), indent=2))
     if partial and final.exists():
@@ -308,7 +310,7 @@ def _write_case(task: _Task, result, final: Path, partial: bool = False) -> Path
 
 def _run_task(task: _Task) -> _Outcome:
     """Run one case (on MPI.COMM_SELF), save it, and build its row fields."""
-    from .results import SolverFailure
+    from gelswell.errors import SolverFailure
     t0 = time.perf_counter()
     if task.failed_message:
         return _Outcome(task.index, "failed", {}, task.failed_message, None, False, 0.0)
@@ -342,15 +344,16 @@ def _run_task(task: _Task) -> _Outcome:
 
 def _compute(task: _Task):
     if task.solver == "equilibrium":
-        from . import equilibrium
+        from gelswell.model import equilibrium
         return equilibrium.solve(task.params)
     from mpi4py import MPI
-    from .api import simulate
+
+    from gelswell.api import simulate
     return simulate(task.params, solver=task.solver, tau_end=task.tau_end, comm=MPI.COMM_SELF)
 
 
 def _failed(task: _Task, exc: BaseException, t0: float) -> _Outcome:
-    from .equilibrium import EquilibriumError
+    from gelswell.errors import EquilibriumError
     msg = str(exc) if isinstance(exc, (ParameterError, EquilibriumError)) \
         else f"{type(exc).__name__}: {exc}"
     if isinstance(exc, EquilibriumError):
@@ -434,7 +437,8 @@ def _petsc_options() -> dict:
     if "petsc4py.PETSc" not in sys.modules:
         return {}
     from petsc4py import PETSc
-    from .fem.solver import OPTIONS_PREFIX
+
+    from gelswell.fem.solver import OPTIONS_PREFIX
     return {k: v for k, v in PETSc.Options().getAll().items() if k.startswith(OPTIONS_PREFIX)}
 
 
@@ -753,7 +757,7 @@ def run_sweep(base_params: Parameters, key: str, values: Sequence, *, solver: st
 
 
 def _write_json(sweep: SweepResult, tasks: list[_Task], hours, tau_end) -> Path:
-    from .results import _jsonable
+    from gelswell.results import jsonable
     end = ({} if sweep.solver == "equilibrium" else
            {"tau_end": tau_end} if tau_end is not None else
            {"hours": DEFAULT_HOURS if hours is None else hours})
@@ -768,7 +772,7 @@ def _write_json(sweep: SweepResult, tasks: list[_Task], hours, tau_end) -> Path:
         case_labels=[t.label for t in tasks], case_tau_end=[t.tau_end for t in tasks],
         base_parameters=sweep.base.to_dict() if sweep.base is not None else None)
     path = sweep.out / "sweep.json"
-    path.write_text(json.dumps(_jsonable(data), indent=2))
+    path.write_text(json.dumps(jsonable(data), indent=2))
     return path
 
 
@@ -936,8 +940,8 @@ def gm_exponents(base: Parameters | None = None, lo: float = FIT_RANGE_GM[0],
     roots, G_m log-spaced in [lo, hi] (base: the 2.24 MPa preset, membrane law eq. 21);
     also the local exponents d ln / d ln G_m at the roots (finite differences of the fit data
     are avoided: the exact implicit derivative of the root is used)."""
-    from . import constitutive as cl
-    from . import equilibrium
+    from gelswell.model import constitutive as cl
+    from gelswell.model import equilibrium, membrane
     base = base or preset("membrane-2.24MPa")
     G = np.geomspace(lo, hi, n)
     G[0], G[-1] = lo, hi
@@ -949,12 +953,12 @@ def gm_exponents(base: Parameters | None = None, lo: float = FIT_RANGE_GM[0],
         lam.append(st.stretch)
         sig.append(abs(st.surface_stress_Pa))
         # implicit derivative of residual(lam; G_m) = 0: P_m is proportional to G_m
-        dlam_dlnG = -float(cl.membrane_pressure(st.stretch, c)) / float(
+        dlam_dlnG = -float(membrane.pressure(st.stretch, c)) / float(
             equilibrium.residual_dlam(st.stretch, c))
         k = dlam_dlnG / st.stretch
         k_loc.append(k)
-        dP = float(cl.membrane_pressure_dlam(st.stretch, c)) * st.stretch \
-            / float(cl.membrane_pressure(st.stretch, c))
+        dP = float(membrane.pressure_dlam(st.stretch, c)) * st.stretch \
+            / float(membrane.pressure(st.stretch, c))
         ks_loc.append(1.0 + dP * k)
     k, A = fit_power_law(G, lam)
     ks, As = fit_power_law(G, sig)
@@ -971,7 +975,7 @@ def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
 
     Returns ``dict(paths=[fig7.png, fig7.pdf], csv_paths=[...], rows=[...], exponents=...,
     max_transient_rel_diff=...)``; ``rows`` have the format of
-    :func:`gelswell.figures.paper_table` (no "|" in their texts: they go into a Markdown
+    :func:`gelswell.studies.paper.paper_table` (no "|" in their texts: they go into a Markdown
     table).  ``quick``: fewer
     kinetics cases and 120 time steps.  Under mpirun the cases are split across the ranks
     (``jobs`` is then ignored); only rank 0 draws and gets paths and rows."""
@@ -1035,7 +1039,7 @@ def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
         paths.append(write_csv(s.rows, key, sub / f"equilibrium-{key.split('.')[1]}-{c}.csv"))
     # transient final values against the roots
     worst, worst_sig, n_ok, n_failed = 0.0, 0.0, 0, 0
-    from . import equilibrium
+    from gelswell.model import equilibrium
     for s in kin.values():
         for r, res in zip(s.rows, s.results):
             if r["status"] != "ok":
@@ -1152,7 +1156,7 @@ def _fig7_table(fits, eq, ranges, worst, worst_sig, n_ok, n_failed, n_runs) -> l
 
 
 def equilibrium_stress(params: Parameters) -> float:
-    from . import equilibrium
+    from gelswell.model import equilibrium
     return equilibrium.solve(params).surface_stress_Pa
 
 
@@ -1322,7 +1326,9 @@ def _fig7_plot(out: Path, kin, eq, fits, ranges, quick: bool) -> list[Path]:
 # --------------------------------------------------------------------- CLI ----
 def cmd_sweep(args) -> int:
     from mpi4py import MPI
-    from .cli import EXIT_NOT_CONVERGED, _params
+
+    from gelswell.cli.common import EXIT_NOT_CONVERGED
+    from gelswell.cli.common import params_from_args as _params
     comm = MPI.COMM_WORLD
     params = _params(args)
     values = parse_values(params, args.param, values=args.values, logspace=args.logspace,
@@ -1356,7 +1362,7 @@ def cmd_sweep(args) -> int:
 
 def add_cli(subparsers) -> None:
     """Register ``gelswell sweep`` (called by :mod:`gelswell.cli`)."""
-    from .cli import _add_param_args
+    from gelswell.cli.common import add_param_args as _add_param_args
     q = subparsers.add_parser(
         "sweep", help="parameter sweep: every case, sweep.csv and plots",
         description="Run the preset (with --config/--set) for every value of one parameter "

@@ -66,10 +66,12 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.optimize import least_squares
 
-from . import constitutive as cl
-from . import equilibrium
-from .parameters import PRESETS, ParameterError, Parameters, preset, split_key
-from .results import SolverFailure, _jsonable
+from gelswell.errors import ParameterError, SolverFailure
+from gelswell.model import constitutive as cl
+from gelswell.model import equilibrium, timescale
+from gelswell.model.parameters import Parameters, split_key
+from gelswell.model.presets import PRESETS, preset
+from gelswell.results import jsonable
 
 #: Keys that change the final (equilibrium) size: fitted against the plateaus in stage 1.
 FINAL_STATE_KEYS = ("material.chi0", "material.chi1", "material.N", "material.alpha",
@@ -488,7 +490,7 @@ def parse_keys(keys: str | Sequence[str]) -> list[FitKey]:
 
 # =============================================================== the model ====
 def equilibrium_stretch(params: Parameters) -> float:
-    """The equilibrium stretch of ``params`` (:func:`gelswell.equilibrium.equilibrium_stretch`)."""
+    """The equilibrium stretch of ``params`` (:func:`gelswell.model.equilibrium.equilibrium_stretch`)."""
     return equilibrium.equilibrium_stretch(cl.Coefficients.from_parameters(params))
 
 
@@ -499,17 +501,18 @@ def tau_end_for(tau_needed: float) -> float:
 
 
 def seconds_per_tau(p: Parameters) -> float:
-    """Seconds per tau unit: :func:`gelswell.equilibrium.time_unit_s` (MODEL.md section 7).
+    """Seconds per tau unit: :func:`gelswell.model.equilibrium.time_unit_s` (MODEL.md section 7).
     Proportional to 1/D0 under both time scales, which is why D0 is fitted by rescaling
     time."""
-    return equilibrium.time_unit_s(p)
+    return timescale.time_unit_s(p)
 
 
 def solve_transient(p: Parameters, tau_end: float, solver: str = "fem",
                     options: Mapping[str, Any] | None = None) -> "_Transient":
     """One transient run to ``tau_end``, as an interpolant of the surface stretch in tau."""
     import importlib
-    from .api import SOLVERS
+
+    from gelswell.api import SOLVERS
     module = importlib.import_module(SOLVERS[solver])   # as api.simulate, time unit known
     opts = dict(options or {})
     opts.setdefault("profile_tau", np.array([tau_end]))
@@ -857,7 +860,7 @@ class FitResult:
             "curves": [c.to_dict() for c in self.curves],
             "fitted_parameters": self.params.to_dict() if self.params else None,
         }
-        return _jsonable(d)
+        return jsonable(d)
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), indent=2)
@@ -1088,7 +1091,7 @@ def fit(curves: Sequence[Curve], base_params: Parameters, keys: str | Sequence[s
     """
     wall0 = _time.perf_counter()
     say = progress or (lambda msg: None)
-    from .api import SOLVERS
+    from gelswell.api import SOLVERS
     if solver not in SOLVERS:
         raise ParameterError(f"unknown solver {solver!r}: choose one of " + ", ".join(SOLVERS)
                              + ".")
@@ -1379,7 +1382,8 @@ def _covariance(J: np.ndarray, M: np.ndarray, s2: float):
 
 def _check_solver_options(solver: str, options: Mapping[str, Any] | None) -> dict[str, Any]:
     import importlib
-    from .api import SOLVERS
+
+    from gelswell.api import SOLVERS
     options = dict(options or {})
     if not options:
         return options
@@ -1398,7 +1402,7 @@ def _check_solver_options(solver: str, options: Mapping[str, Any] | None) -> dic
 # ===================================================================== CLI ====
 def add_cli(subparsers) -> None:
     """Register ``gelswell fit`` (called by :func:`gelswell.cli.build_parser`)."""
-    from .cli import _add_param_args
+    from gelswell.cli.common import add_param_args as _add_param_args
     q = subparsers.add_parser(
         "fit", help="fit model parameters to measured swelling curves",
         description="Fit parameters (--fit) to one or more measured curves, jointly: the "
@@ -1459,8 +1463,9 @@ def _data_arg(arg: str) -> tuple[str, dict[str, Any] | None]:
 
 
 def cmd_fit(args) -> int:
-    from .cli import EXIT_NOT_CONVERGED
-    from .parameters import load, parse_set
+    from gelswell.cli.common import EXIT_NOT_CONVERGED
+    from gelswell.model.parameters import parse_set
+    from gelswell.model.presets import load
     base = load(args.preset, args.config, parse_set(args.set))
     keys = parse_keys(args.fit_keys)
     curves = []

@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from gelswell.results.io import jsonable, read_history_csv
+
 #: Radial profile names and their meaning (units).
 PROFILE_FIELDS = {
     "stretch_t": "hoop stretch lambda_t = r/R (-)",
@@ -40,71 +42,6 @@ PROFILE_FIELDS = {
 
 HISTORY_COLUMNS = ("time_s", "time_h", "tau", "stretch", "surface_stress_Pa", "water_uptake",
                    "flux_integral", "surface_osmotic_normalised", "surface_pore_normalised")
-
-
-class SolverFailure(RuntimeError):
-    """A run that could not continue (every solver raises it); ``result`` holds what was
-    computed up to the failure (also saved to the run's output folder, if any)."""
-
-    def __init__(self, message: str, result: "SwellingResult | None" = None):
-        super().__init__(message)
-        self.result = result
-
-
-class RunRecorder:
-    """What a transient solver accumulates during a run, and the :class:`SwellingResult` built
-    from it; shared by every solver so that their outputs are computed the same way.
-
-    ``record`` takes the surface state of one time level (stretch, surface J, water uptake,
-    flux integral) and derives the surface stress -P_m and the surface decomposition of mu
-    (mu = 0 at the surface, so the pore pressure is -mu_mix); ``snapshot`` stores profiles.
-    """
-
-    def __init__(self, params, solver: str, seconds_per_tau: float, equilibrium_stretch: float):
-        from . import constitutive as cl
-        self._cl = cl
-        self.c = cl.Coefficients.from_parameters(params)
-        self.params = params
-        self.solver = solver
-        self.seconds_per_tau = seconds_per_tau
-        self.equilibrium_stretch = equilibrium_stretch
-        self.unit = params.material.stress_unit
-        self.hist = {k: [] for k in ("tau", "stretch", "stress", "uptake", "flux", "osm", "pore")}
-        self.prof_tau: list[float] = []
-        self.prof_data: list[dict] = []
-
-    def record(self, tau: float, stretch: float, J_surface: float, uptake: float,
-               flux_integral: float) -> None:
-        cl, c, h = self._cl, self.c, self.hist
-        mix = float(cl.mu_mix(J_surface, c))
-        h["tau"].append(tau)
-        h["stretch"].append(stretch)
-        h["stress"].append(-float(cl.membrane_pressure(stretch, c)) * self.unit + 0.0)
-        h["uptake"].append(uptake)
-        h["flux"].append(flux_integral)
-        h["osm"].append(mix / c.n)
-        h["pore"].append(-mix / c.n)  # mu = 0 at the surface: p = -mu_mix
-
-    def snapshot(self, tau: float, profiles: dict) -> None:
-        self.prof_tau.append(tau)
-        self.prof_data.append(profiles)
-
-    def result(self, rho, complete: bool, message: str, stats: dict) -> "SwellingResult":
-        h = self.hist
-        tau = np.array(h["tau"])
-        pt = np.array(self.prof_tau)
-        data = self.prof_data
-        profiles = {k: np.array([d[k] for d in data]) for k in (data[0] if data else {})}
-        return SwellingResult(
-            tau=tau, time_s=tau * self.seconds_per_tau, stretch=np.array(h["stretch"]),
-            surface_stress_Pa=np.array(h["stress"]), water_uptake=np.array(h["uptake"]),
-            flux_integral=np.array(h["flux"]),
-            surface_osmotic_normalised=np.array(h["osm"]),
-            surface_pore_normalised=np.array(h["pore"]),
-            rho=rho, profile_tau=pt, profile_time_s=pt * self.seconds_per_tau,
-            profiles=profiles, solver=self.solver, time_scale=self.params.numerics.time_scale,
-            seconds_per_tau=self.seconds_per_tau, equilibrium_stretch=self.equilibrium_stretch,
-            parameters=self.params.to_dict(), complete=complete, message=message, stats=stats)
 
 
 @dataclass
@@ -222,7 +159,7 @@ class SwellingResult:
                      time_s=self.profile_time_s, time_scale=self.time_scale,
                      **{k: v for k, v in self.profiles.items()})
         with open(out / "summary.json", "w") as fh:
-            json.dump(_jsonable(self.summary()), fh, indent=2)
+            json.dump(jsonable(self.summary()), fh, indent=2)
         return out
 
     @classmethod
@@ -250,28 +187,3 @@ class SwellingResult:
                 res.profile_time_s = z["time_s"]
                 res.profiles = {k: z[k] for k in z.files if k in PROFILE_FIELDS}
         return res
-
-
-def read_history_csv(path: str | Path) -> dict[str, np.ndarray]:
-    """Columns of a ``history.csv`` (``#`` lines skipped) as float arrays."""
-    with open(path, newline="") as fh:
-        lines = [ln for ln in fh if not ln.lstrip().startswith("#") and ln.strip()]
-    reader = csv.reader(lines)
-    header = next(reader)
-    rows = [list(map(float, r)) for r in reader]
-    data = np.array(rows, dtype=float).reshape(-1, len(header))
-    return {name: data[:, i] for i, name in enumerate(header)}
-
-
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.floating, np.integer)):
-        obj = obj.item()
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    return obj

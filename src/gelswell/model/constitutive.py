@@ -11,12 +11,11 @@ checked against it in the tests.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-
 
 # ---------------------------------------------------------------- backend ----
 _UFL_EXPR: type | None = None
@@ -226,33 +225,6 @@ def radial_mobility(lam_r, lam_t, c: Coefficients):
     """m = (D(J)/D0) (J - 1) lambda_t^4 / J^2 (= M_rr)."""
     J = lam_r * lam_t**2
     return permeability(J, c) * (J - 1) * lam_t**4 / J**2
-
-
-# ------------------------------------------------------------ membrane ----
-def membrane_pressure(lam, c: Coefficients):
-    """True pressure P_m(lambda) that the membrane exerts on the gel (MODEL.md section 5).
-
-    ``paper`` (eq. 21): 2 G_m (h/a) (lambda^2 - lambda^-4);
-    ``thin-shell``: 2 G_m (h/a) (lambda^-1 - lambda^-7); ``none``: 0.
-    """
-    if c.law == "none":
-        return 0.0 * lam
-    if c.law == "paper":
-        return 2 * c.g_m * c.h_over_a * (lam**2 - lam**-4)
-    if c.law == "thin-shell":
-        return 2 * c.g_m * c.h_over_a * (lam**-1 - lam**-7)
-    raise ValueError(f"unknown membrane law {c.law!r}")
-
-
-def membrane_pressure_dlam(lam, c: Coefficients):
-    """d P_m / d lambda."""
-    if c.law == "none":
-        return 0.0 * lam
-    if c.law == "paper":
-        return 2 * c.g_m * c.h_over_a * (2 * lam + 4 * lam**-5)
-    if c.law == "thin-shell":
-        return 2 * c.g_m * c.h_over_a * (-lam**-2 + 7 * lam**-8)
-    raise ValueError(f"unknown membrane law {c.law!r}")
 
 
 def initial_chemical_potential(J0, c: Coefficients):

@@ -52,7 +52,7 @@ error about 1e-4 at N = 200 at every time; docs/verification-fd.md).  The surfac
   the theta-weighted time integral of ``3 F(1)`` to round-off (discrete conservation).
 * Time: theta-method on the flux (theta = 1/2, Crank-Nicolson), the closure and the surface
   equation at the new time level; ``numerics.n_startup`` backward-Euler steps first
-  (Rannacher start-up); geometric steps from :mod:`gelswell.timegrid`; a failed step is
+  (Rannacher start-up); geometric steps from :mod:`gelswell.stepping`; a failed step is
   halved up to ``numerics.max_cutbacks`` times.
 * Newton at each step with the exact banded Jacobian, obtained by complex-step
   differentiation with 6 column colours (exact to round-off, no step-size error; 6 complex
@@ -71,13 +71,16 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import solve_banded
 
-from . import constitutive as cl
-from . import equilibrium
-from .parameters import Parameters, ParameterError
-from .results import SolverFailure  # noqa: F401  (re-exported)
-from .results import PROFILE_FIELDS, RunRecorder, SwellingResult
-from .timegrid import growth_rate as _growth_rate
-from .timegrid import StepRejected, march, output_times, time_grid_c
+from gelswell.errors import (
+    ParameterError,
+    SolverFailure,  # noqa: F401  (re-exported)
+)
+from gelswell.model import constitutive as cl
+from gelswell.model import equilibrium, membrane
+from gelswell.model.parameters import Parameters
+from gelswell.results import PROFILE_FIELDS, RunRecorder, SwellingResult
+from gelswell.stepping import StepRejected, march, output_times, time_grid_c
+from gelswell.stepping import growth_rate as _growth_rate
 
 #: Bandwidths of the Jacobian in the interleaved ordering (lower, upper).
 BANDS = (3, 2)
@@ -184,7 +187,7 @@ class ReducedProblem:
         r[..., 0:2 * N:2] = (J - J_old) - 3.0 * dt / self.w * div         # eq. 18, theta-method
         r[..., 1:2 * N:2] = (V - Vin) / self.w - J                       # eq. 19: dV = 3 rho^2 J
         lt_s = lt[..., -1]
-        r[..., 2 * N] = g[..., -1] + cl.membrane_pressure(lt_s, self.c)  # eq. 20/21: mu_b = 0
+        r[..., 2 * N] = g[..., -1] + membrane.pressure(lt_s, self.c)  # eq. 20/21: mu_b = 0
         return r
 
     def jacobian_banded(self, x, J_old, F_old, dt, theta) -> np.ndarray:
@@ -339,7 +342,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
 
     Options (keyword, default from ``params.numerics`` where one exists): ``n_points`` cells
     (200), ``grading`` (``numerics.grading``; 1 = uniform), ``theta``, ``n_steps``,
-    ``first_step``, ``growth_rate`` (the ``c`` of :mod:`gelswell.timegrid`; overrides
+    ``first_step``, ``growth_rate`` (the ``c`` of :mod:`gelswell.stepping`; overrides
     ``first_step``), ``n_startup`` backward-Euler steps, ``profile_tau`` (output times of
     the profiles; default ``numerics.n_profiles`` log-spaced, plus tau = 0), Newton
     tolerances ``newton_atol`` (scaled residual, 1e-10), ``newton_xtol`` (estimated error

@@ -16,15 +16,13 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
+from ..errors import ParameterError
+
 #: Boltzmann constant, J/K (exact, SI 2019).
 K_B = 1.380649e-23
 
 MEMBRANE_LAWS = ("none", "paper", "thin-shell")
 TIME_SCALES = ("paper", "physical")
-
-
-class ParameterError(ValueError):
-    """A parameter value, key or file that cannot be used; the message is one sentence."""
 
 
 def _positive(key: str, value: float) -> None:
@@ -223,7 +221,7 @@ class Parameters:
 
     def with_values(self, values: Mapping[str, Any], *, name: str | None = None) -> "Parameters":
         """A copy with ``{"section.name": value}`` overrides (values may be strings)."""
-        return _apply(self, values, name=name)
+        return apply_values(self, values, name=name)
 
     def key(self) -> str:
         """Stable text of the full parameter set (for caches)."""
@@ -277,7 +275,7 @@ def split_key(key: str) -> tuple[str, str]:
     return sec, name
 
 
-def _apply(base: Parameters, values: Mapping[str, Any], *, name: str | None = None) -> Parameters:
+def apply_values(base: Parameters, values: Mapping[str, Any], *, name: str | None = None) -> Parameters:
     per_section: dict[str, dict[str, Any]] = {s: {} for s in SECTIONS}
     for key, raw in values.items():
         sec, fname = split_key(key)
@@ -291,28 +289,6 @@ def _apply(base: Parameters, values: Mapping[str, Any], *, name: str | None = No
             "ignored: also set membrane.law=paper or membrane.law=thin-shell.")
     kwargs = {s: replace(getattr(base, s), **per_section[s]) for s in SECTIONS}
     return Parameters(**kwargs, name=name or base.name)
-
-
-# ---- presets (MODEL.md section 2; Fig. 8 constant-chi variant) ----
-_CONSTANT_CHI = {"material.chi1": 0.0, "material.alpha": 220.0}
-_PRESETS: dict[str, dict[str, Any]] = {
-    "free": {"membrane.law": "none"},
-    "membrane-1.14MPa": {"membrane.law": "paper", "membrane.G_m": 1.14e6},
-    "membrane-2.24MPa": {"membrane.law": "paper", "membrane.G_m": 2.24e6},
-}
-for _name in list(_PRESETS):
-    _PRESETS[f"{_name}-constant-chi"] = {**_PRESETS[_name], **_CONSTANT_CHI}
-PRESETS: tuple[str, ...] = tuple(_PRESETS)
-#: The paper's three cases, in the order of its figures.
-PAPER_CASES: tuple[str, ...] = ("free", "membrane-1.14MPa", "membrane-2.24MPa")
-
-
-def preset(name: str) -> Parameters:
-    """One of :data:`PRESETS`."""
-    if name not in _PRESETS:
-        raise ParameterError(
-            f"unknown preset {name!r}: choose one of " + ", ".join(PRESETS) + ".")
-    return _apply(Parameters(), _PRESETS[name], name=name)
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
@@ -352,22 +328,8 @@ def parse_set(items: list[str] | None) -> dict[str, str]:
     return out
 
 
-def load(preset_name: str | None = "free", config: str | Path | None = None,
-         overrides: Mapping[str, Any] | None = None) -> Parameters:
-    """Preset, then the config file, then single overrides, in this order."""
-    base = preset(preset_name) if preset_name else Parameters()
-    values: dict[str, Any] = {}
-    name = base.name
-    if config is not None:
-        values.update(read_toml(config))
-        name = Path(config).stem if not preset_name else f"{base.name}+{Path(config).stem}"
-    values.update(overrides or {})
-    # Apply the file and the overrides together so that the membrane check sees both.
-    return _apply(base, values, name=name)
-
-
 __all__ = [
     "K_B", "Material", "Geometry", "Membrane", "Numerics", "Parameters", "ParameterError",
-    "PRESETS", "PAPER_CASES", "preset", "load", "read_toml", "parse_set", "split_key",
+    "read_toml", "parse_set", "split_key", "apply_values",
     "MEMBRANE_LAWS", "TIME_SCALES",
 ]

@@ -1,0 +1,73 @@
+"""Command-line interface: ``gelswell COMMAND --help``.
+
+Each command is a thin module of this package over the library: ``equilibrium`` (and
+``presets``), ``run``, ``paper``, ``linear``, ``sweep`` and ``fit``; each has ``add(subparsers)``.
+Bad input gets one sentence on stderr and exit status 2; a run that cannot converge says
+where it stopped and keeps what it computed (exit status 3).
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+
+from gelswell import __version__
+from gelswell.cli.common import EXIT_BAD_INPUT, EXIT_NOT_CONVERGED, Parser  # noqa: F401
+from gelswell.errors import ParameterError
+
+#: the command modules, in the order of ``gelswell --help``
+COMMANDS = ("equilibrium", "run", "paper", "linear", "sweep", "fit")
+PETSC_PREFIX = "-gelswell_"
+
+
+def build_parser() -> Parser:
+    p = Parser(prog="gelswell", description="Swelling of free and membrane-constrained "
+               "hydrogel spheres (nonlinear poroelasticity, FEniCSx).",
+               epilog="PETSc options of the FEM solver pass through with their prefix, "
+               "e.g. gelswell run --preset free -gelswell_snes_monitor.")
+    p.add_argument("--version", action="version", version=f"gelswell {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    sub.required = True
+    for name in COMMANDS:
+        importlib.import_module(f"gelswell.cli.{name}").add(sub)
+    return p
+
+
+def split_petsc_options(argv: list[str]) -> tuple[list[str], dict[str, str | None]]:
+    """Take PETSc options of the solver prefix (``-gelswell_snes_monitor``, ...) out of argv."""
+    rest, petsc = [], {}
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a.startswith(PETSC_PREFIX):
+            value = None
+            if i + 1 < len(argv) and not argv[i + 1].startswith("-"):
+                value = argv[i + 1]
+                i += 1
+            petsc[a[len(PETSC_PREFIX):]] = value
+        else:
+            rest.append(a)
+        i += 1
+    return rest, petsc
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    argv, petsc = split_petsc_options(list(sys.argv[1:] if argv is None else argv))
+    args = parser.parse_args(argv)
+    if petsc:
+        from petsc4py import PETSc
+        opts = PETSc.Options()
+        for k, v in petsc.items():
+            opts[PETSC_PREFIX[1:] + k] = v
+    try:
+        return int(args.func(args) or 0)
+    except ParameterError as exc:
+        sys.stderr.write(f"gelswell {args.command}: error: {exc}\n")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        sys.stderr.write("gelswell: interrupted; files already written are kept.\n")
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

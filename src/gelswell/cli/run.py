@@ -1,0 +1,48 @@
+"""``gelswell run``: one transient simulation into an output folder."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from gelswell.api import simulate
+from gelswell.cli.common import EXIT_NOT_CONVERGED, add_param_args, params_from_args
+from gelswell.errors import SolverFailure
+from gelswell.mpi import is_root
+
+
+def cmd_run(args) -> int:
+    params = params_from_args(args)
+    if args.time_scale:
+        params = params.with_values({"numerics.time_scale": args.time_scale})
+    out = Path(args.out) if args.out else Path("results") / params.name
+    try:
+        res = simulate(params, solver=args.solver, hours=args.hours, out_dir=out,
+                       progress=not args.quiet)
+    except SolverFailure as exc:
+        if is_root():
+            sys.stderr.write(f"gelswell run: {exc}\n")
+        return EXIT_NOT_CONVERGED
+    if is_root():
+        s = res.summary()
+        t95 = s["time_to_95pct_h"]
+        t95_text = f"after {t95:.3g} h" if t95 is not None else "not reached yet"
+        print(f"{params.name} ({args.solver}, time scale '{res.time_scale}'): "
+              f"final stretch {s['final_stretch']:.6f} at {s['t_end_h']:.3g} h "
+              f"(equilibrium {s['equilibrium_stretch']:.6f}); "
+              f"95 % of the change {t95_text}; outputs in {out}/")
+    return 0
+
+
+def add(sub) -> None:
+    q = sub.add_parser("run", help="transient swelling simulation",
+                       description="Run a transient simulation and write history.csv, "
+                       "profiles.npz, summary.json and an XDMF file into --out.")
+    add_param_args(q)
+    q.add_argument("--solver", default="fem", choices=["fem", "fd"],
+                   help="fem: FEniCSx mixed (u, mu) solver (default); fd: reduced J-form")
+    q.add_argument("--hours", type=float, default=20.0, help="end time in hours (default 20)")
+    q.add_argument("--time-scale", choices=["paper", "physical"], default=None,
+                   help="mapping of tau to seconds (default: numerics.time_scale, 'paper')")
+    q.add_argument("--out", metavar="DIR", help="output folder (default results/PRESET)")
+    q.add_argument("--quiet", action="store_true", help="no progress bar")
+    q.set_defaults(func=cmd_run)
