@@ -111,9 +111,9 @@ def test_power_law_fit_recovers_a_known_exponent():
     t = np.geomspace(1e-6, 20, 200) * 3600.0
     lam = 1.0 + np.minimum(0.01 + 0.5 * (t / 3600.0) ** 0.5, 2.0)
     n = t.size
-    res = SwellingResult(tau=t, time_s=t, stretch=lam, surface_stress_Pa=np.zeros(n),
-                         water_uptake=np.zeros(n), flux_integral=np.zeros(n),
-                         equilibrium_stretch=3.0)
+    res = SwellingResult(tau=t, time_s=t, series={
+        "stretch": lam, "surface_stress_Pa": np.zeros(n), "water_uptake": np.zeros(n),
+        "flux_integral": np.zeros(n)}, equilibrium_stretch=3.0)
     fit = figures.power_law_fit(res)
     assert fit["n_points"] > 5
     assert fit["exponent"] == pytest.approx(0.5, abs=0.03)
@@ -160,3 +160,25 @@ def test_tf_fits_follow_the_full_model(table, paper_dir):
     assert drawn / lam0 == pytest.approx(fit.fitted_stretch, rel=1e-12)
     numerical = fit.history().stretch_at(fit.time_s)
     assert numerical == pytest.approx(fit.fitted_stretch, rel=2e-5)
+
+
+def test_table_numbers_match_0_2_0(paper_dir):
+    """Every number of paper_table.csv equals that of version 0.2.0 (reference file written
+    by ``gelswell paper --quick`` before the code was restructured)."""
+    import csv
+    from pathlib import Path
+    ref_path = Path(__file__).parent / "data" / "reference-0.2.0" / "paper_table.csv"
+
+    def rows(path):
+        with open(path, newline="") as fh:
+            return {r["key"]: r for r in csv.DictReader(fh)}
+
+    old, new = rows(ref_path), rows(paper_dir / "paper_table.csv")
+    assert set(old) <= set(new), sorted(set(old) - set(new))
+    for key, r in old.items():
+        for col in ("paper", "computed", "rel_diff"):
+            if r[col] in ("", "nan"):
+                assert new[key][col] == r[col], (key, col)
+                continue
+            assert float(new[key][col]) == pytest.approx(float(r[col]), rel=1e-12, abs=1e-300), \
+                (key, col)

@@ -17,9 +17,8 @@ from dolfinx import fem
 from petsc4py import PETSc
 
 from gelswell.fem import compat
-from gelswell.geometry.radial import Sphere1D
+from gelswell.geometry.radial import Sphere, shape_of
 from gelswell.model import constitutive as cl
-from gelswell.model import membrane
 from gelswell.model.parameters import Parameters
 
 SURFACE, CENTRE = 1, 2
@@ -42,7 +41,7 @@ def constants(msh, params: Parameters) -> cl.Coefficients:
 class MixedProblem:
     """The forms and functions of one run."""
 
-    geom: Sphere1D
+    geom: Sphere
     W: fem.FunctionSpace
     w: fem.Function          # unknown at the new time level
     w_n: fem.Function        # previous time level
@@ -59,7 +58,7 @@ class MixedProblem:
 
 def build(msh, params: Parameters, facet_tags) -> MixedProblem:
     num = params.numerics
-    geom = Sphere1D(msh)
+    geom = shape_of(params).bind(msh)
     W = compat.mixed_space(msh, num.degree_u, num.degree_mu)
     w, w_n = fem.Function(W), fem.Function(W)
     w.name = "state"
@@ -82,8 +81,7 @@ def build(msh, params: Parameters, facet_tags) -> MixedProblem:
     s = cl.nominal_stress(F, mu, c)
     R_mech = ufl.inner(s, geom.dF(v)) * wgt * dx
     if c.law != "none":
-        lam_s = 1 + u  # lambda_t at rho = 1
-        R_mech += lam_s**2 * membrane.pressure(lam_s, c) * v * ds(SURFACE)  # Robin traction, section 5
+        R_mech += geom.membrane_traction(u, c) * v * ds(SURFACE)  # Robin traction, section 5
 
     # solvent: Darcy flux with the mobility tensor M = (D/D0)(J-1) C^-1 (eq. 14-15)
     flux = ufl.dot(cl.mobility(F, c), geom.grad(mu))

@@ -195,9 +195,9 @@ class _Post:
         self.f_u = compat.form(u * ds)
         self.f_J = compat.form(J * ds)
         # pointwise surface inflow rate 3 m dmu/drho at rho = 1 (new and old time level)
-        self.f_flux = compat.form(3 * cl.radial_mobility(lr, lt, c) * mu.dx(0) * ds)
+        self.f_flux = compat.form(geom.inflow_rate(cl.radial_mobility(lr, lt, c), mu) * ds)
         lr_n, lt_n = geom.stretches(u_n)
-        self.f_flux_n = compat.form(3 * cl.radial_mobility(lr_n, lt_n, c) * mu_n.dx(0) * ds)
+        self.f_flux_n = compat.form(geom.inflow_rate(cl.radial_mobility(lr_n, lt_n, c), mu_n) * ds)
         # variationally consistent inflow over a step: the solvent residual tested with the
         # surface basis function of mu (MODEL.md section 4; zero interior residuals make it exact)
         self.phi_b = fem.Function(prob.W)
@@ -296,7 +296,8 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     x = compat.petsc_vec(w)
 
     post = _Post(prob, params, comm, surface_mu_dofs)
-    run = RunRecorder(params, "fem", seconds_per_tau, equilibrium.solve(params).stretch)
+    run = RunRecorder(params, "fem", seconds_per_tau, equilibrium.solve(params).stretch,
+                      prob.geom)
 
     grid = time_grid(tau_end, num.n_steps, num.first_step)
     if profile_tau is None:
@@ -360,7 +361,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
         if not ok:
             raise StepRejected(reason)
         stats["newton_iterations"] += its
-        flux["consistent"] += post.scalar(post.f_step_inflow) * 3.0
+        flux["consistent"] += post.scalar(post.f_step_inflow) * prob.geom.surface_to_volume
         flux["pointwise"] += dt * (th * post.scalar(post.f_flux)
                                    + (1 - th) * post.scalar(post.f_flux_n))
         mu_start[0] = 0.0

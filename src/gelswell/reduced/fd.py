@@ -75,6 +75,7 @@ from gelswell.errors import (
     ParameterError,
     SolverFailure,  # noqa: F401  (re-exported)
 )
+from gelswell.geometry.radial import Sphere
 from gelswell.model import constitutive as cl
 from gelswell.model import equilibrium, membrane
 from gelswell.model.parameters import Parameters
@@ -375,7 +376,8 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
 
     prob = ReducedProblem(params, n_points, grading)
     J0 = params.material.J0
-    run = RunRecorder(params, "fd", seconds_per_tau, equilibrium.solve(params).stretch)
+    run = RunRecorder(params, "fd", seconds_per_tau, equilibrium.solve(params).stretch,
+                      Sphere())
 
     if profile_tau is None:
         profile_tau = output_times(grid, num.n_profiles)

@@ -572,8 +572,9 @@ def solve_tf(params: TFParameters, *, t_end: float | None = None, hours: float |
         stress = params.surface_stress(v)  # NaN without the bulk modulus in Pa
     uptake = stretch**3 - 1.0
     return SwellingResult(
-        tau=taus, time_s=time_s, stretch=stretch, surface_stress_Pa=stress,
-        water_uptake=uptake, flux_integral=uptake.copy(),
+        tau=taus, time_s=time_s,
+        series={"stretch": stretch, "surface_stress_Pa": stress, "water_uptake": uptake,
+                "flux_integral": uptake.copy()},
         solver="linear", time_scale="physical", seconds_per_tau=spt,
         equilibrium_stretch=params.final_stretch, parameters=params.to_dict(),
         complete=True, message="",

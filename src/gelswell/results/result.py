@@ -1,14 +1,18 @@
 """SwellingResult: what every solver returns, and how it is written and read.
 
-A result holds
+A result speaks in names, the same for every shape and solver:
 
-* the surface history: ``tau`` (= D0 t / a^2), ``time_s`` (under the result's time scale),
-  surface stretch, surface total radial stress (Pa), water uptake (absorbed water volume per
-  dry volume, from the volume change) and the time integral of the surface flux (same unit);
-  the surface decomposition of mu (Fig. 5d) when the solver provides it;
-* radial profiles at log-spaced output times: ``profiles[name]`` of shape (n_times, n_points)
-  on the dry radius ``rho`` (0 centre, 1 surface), names in :data:`PROFILE_FIELDS`;
+* time series ``series[name]`` (names and meanings in :data:`SERIES`) at the times ``tau``
+  (= D0 t / a^2) and ``time_s`` (under the result's time scale): the outward stretch of the
+  bath face, the surface stress, the mean swelling ratio, the water uptake, ...; a solver
+  fills the ones it can;
+* profiles ``profiles[name]`` of shape (n_times, n_points) at the output times
+  ``profile_tau`` along the coordinate ``coord`` named ``coord_name`` (for the sphere the dry
+  radius ``rho``: 0 centre, 1 surface), names in :data:`PROFILE_FIELDS`;
 * metadata: solver, time scale, seconds per tau unit, the parameters, the equilibrium stretch.
+
+``res.stretch``, ``res.surface_stress_Pa``, ... are the series of those names, ``res.rho``
+the coordinate (what 0.2.0 called them).
 
 Files (:meth:`SwellingResult.save`): ``history.csv``, ``profiles.npz``, ``summary.json``.
 """
@@ -40,21 +44,35 @@ PROFILE_FIELDS = {
     "sigma_t_Pa": "total hoop true stress sigma_t (Pa)",
 }
 
-HISTORY_COLUMNS = ("time_s", "time_h", "tau", "stretch", "surface_stress_Pa", "water_uptake",
-                   "flux_integral", "surface_osmotic_normalised", "surface_pore_normalised")
+#: Time series: name -> meaning (unit).  The order is that of the ``history.csv`` columns.
+SERIES = {
+    "stretch": "outward stretch of the bath face, r/R (-)",
+    "surface_stress_Pa": "total true normal stress on the bath face, -P_m (Pa)",
+    "water_uptake": "absorbed water volume per dry volume, from the volume change (-)",
+    "flux_integral": "time integral of the inflow through the bath face, per dry volume (-)",
+    "surface_osmotic_normalised": "osmotic pressure Pi / (N k T) at the bath face (-)",
+    "surface_pore_normalised": "pore pressure p / (N k T) at the bath face (-)",
+    "mean_swelling_ratio": "gel volume over dry volume, J0 + water uptake (-)",
+}
+#: The series every transient result has (``history.csv`` of 0.2.0).
+REQUIRED_SERIES = ("stretch", "surface_stress_Pa", "water_uptake", "flux_integral")
+HISTORY_COLUMNS = ("time_s", "time_h", "tau") + tuple(SERIES)
+
+
+def _series_property(name: str):
+    def get(self) -> np.ndarray | None:
+        return self.series.get(name)
+    get.__doc__ = f"The ``{name}`` series: {SERIES[name]}."
+    return property(get)
 
 
 @dataclass
 class SwellingResult:
     tau: np.ndarray
     time_s: np.ndarray
-    stretch: np.ndarray
-    surface_stress_Pa: np.ndarray
-    water_uptake: np.ndarray
-    flux_integral: np.ndarray
-    surface_osmotic_normalised: np.ndarray | None = None   # Pi/(N k T) at the surface
-    surface_pore_normalised: np.ndarray | None = None      # p/(N k T) at the surface
-    rho: np.ndarray | None = None
+    series: dict[str, np.ndarray]
+    coord: np.ndarray | None = None
+    coord_name: str = "rho"
     profile_tau: np.ndarray | None = None
     profile_time_s: np.ndarray | None = None
     profiles: dict[str, np.ndarray] = field(default_factory=dict)
@@ -66,6 +84,29 @@ class SwellingResult:
     complete: bool = True
     message: str = ""
     stats: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        unknown = set(self.series) - set(SERIES)
+        if unknown:
+            raise ValueError(f"unknown series {sorted(unknown)}: the names are {list(SERIES)}")
+        missing = [k for k in REQUIRED_SERIES if k not in self.series]
+        if missing:
+            raise ValueError(f"a SwellingResult needs the series {missing}")
+        self.series = {k: np.asarray(self.series[k], dtype=float)
+                       for k in SERIES if self.series.get(k) is not None}
+
+    stretch = _series_property("stretch")
+    surface_stress_Pa = _series_property("surface_stress_Pa")
+    water_uptake = _series_property("water_uptake")
+    flux_integral = _series_property("flux_integral")
+    surface_osmotic_normalised = _series_property("surface_osmotic_normalised")
+    surface_pore_normalised = _series_property("surface_pore_normalised")
+    mean_swelling_ratio = _series_property("mean_swelling_ratio")
+
+    @property
+    def rho(self) -> np.ndarray | None:
+        """The profile coordinate (the dry radius rho for the sphere)."""
+        return self.coord
 
     # ------------------------------------------------------------ derived ----
     @property
@@ -130,14 +171,9 @@ class SwellingResult:
 
     # ---------------------------------------------------------------- I/O ----
     def history_rows(self):
-        cols = {
-            "time_s": self.time_s, "time_h": self.time_h, "tau": self.tau,
-            "stretch": self.stretch, "surface_stress_Pa": self.surface_stress_Pa,
-            "water_uptake": self.water_uptake, "flux_integral": self.flux_integral,
-            "surface_osmotic_normalised": self.surface_osmotic_normalised,
-            "surface_pore_normalised": self.surface_pore_normalised,
-        }
-        names = [k for k in HISTORY_COLUMNS if cols[k] is not None]
+        """(column names, column arrays) of ``history.csv``."""
+        cols = {"time_s": self.time_s, "time_h": self.time_h, "tau": self.tau, **self.series}
+        names = [k for k in HISTORY_COLUMNS if cols.get(k) is not None]
         return names, [cols[k] for k in names]
 
     def save(self, out_dir: str | Path) -> Path:
@@ -154,8 +190,9 @@ class SwellingResult:
             for row in zip(*arrays):
                 w.writerow([repr(float(x)) for x in row])
         tmp.replace(out / "history.csv")
-        if self.rho is not None:
-            np.savez(out / "profiles.npz", rho=self.rho, tau=self.profile_tau,
+        if self.coord is not None:
+            np.savez(out / "profiles.npz", **{self.coord_name: self.coord},
+                     coordinate=self.coord_name, tau=self.profile_tau,
                      time_s=self.profile_time_s, time_scale=self.time_scale,
                      **{k: v for k, v in self.profiles.items()})
         with open(out / "summary.json", "w") as fh:
@@ -169,12 +206,8 @@ class SwellingResult:
         hist = read_history_csv(out / "history.csv")
         summ = json.loads((out / "summary.json").read_text())
         res = cls(
-            tau=hist["tau"], time_s=hist["time_s"], stretch=hist["stretch"],
-            surface_stress_Pa=hist["surface_stress_Pa"], water_uptake=hist["water_uptake"],
-            flux_integral=hist["flux_integral"],
-            surface_osmotic_normalised=hist.get("surface_osmotic_normalised"),
-            surface_pore_normalised=hist.get("surface_pore_normalised"),
-            solver=summ["solver"], time_scale=summ["time_scale"],
+            tau=hist["tau"], time_s=hist["time_s"],
+            series={k: v for k, v in hist.items() if k in SERIES}, solver=summ["solver"], time_scale=summ["time_scale"],
             seconds_per_tau=summ["seconds_per_tau"],
             equilibrium_stretch=summ["equilibrium_stretch"],
             parameters=summ["parameters"], complete=summ["complete"],
@@ -182,7 +215,8 @@ class SwellingResult:
         prof = out / "profiles.npz"
         if prof.exists():
             with np.load(prof) as z:
-                res.rho = z["rho"]
+                res.coord_name = str(z["coordinate"]) if "coordinate" in z.files else "rho"
+                res.coord = z[res.coord_name]
                 res.profile_tau = z["tau"]
                 res.profile_time_s = z["time_s"]
                 res.profiles = {k: z[k] for k in z.files if k in PROFILE_FIELDS}
