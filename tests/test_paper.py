@@ -9,6 +9,7 @@ from gelswell import cli
 from gelswell.model import equilibrium
 from gelswell.model.presets import PAPER_CASES, preset
 from gelswell.studies import paper as figures
+from gelswell.studies import plotting
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +26,7 @@ def table(paper_dir):
 
 
 @pytest.mark.parametrize("name", figures.FIGURES)
-@pytest.mark.parametrize("ext", figures.FORMATS)
+@pytest.mark.parametrize("ext", plotting.FORMATS)
 def test_figure_files(paper_dir, name, ext):
     p = paper_dir / f"{name}.{ext}"
     assert p.is_file() and p.stat().st_size > 5000
@@ -42,7 +43,7 @@ def test_tables_and_case_outputs(paper_dir):
 def test_figures_rebuild_from_saved_outputs(paper_dir, tmp_path):
     results = figures.load_cases(paper_dir)
     paths = figures.make_figures(results, tmp_path)
-    assert len(paths) == len(figures.CASE_FIGURES) * len(figures.FORMATS)
+    assert len(paths) == len(figures.CASE_FIGURES) * len(plotting.FORMATS)
     cchi = figures.load_cases(paper_dir, figures.CONSTANT_CHI_CASES)
     assert len(figures.fig8(results, cchi, figures.tf_fits(results), tmp_path)) == 2
 

@@ -20,8 +20,7 @@ import gelswell.fem.solver  # noqa: F401  (PETSc initialised on every rank, coll
 from gelswell.cli import main
 from gelswell.model.parameters import K_B
 from gelswell.model.presets import preset
-from gelswell.studies import paper as figures
-from gelswell.studies import sweep
+from gelswell.studies import plotting, sweep
 
 KEY = "membrane.G_m"
 GM = [1e5, 1e6, 3e6, 1e7]
@@ -233,7 +232,7 @@ def test_fig7_smoke(tmp_path, monkeypatch):
                     else [1e4, 1e7], dense=v["dense"][::2]) for k, v in full.items()}
     monkeypatch.setattr(sweep, "fig7_ranges", lambda quick=False: tiny)
     monkeypatch.setattr(sweep, "FIG7_QUICK_VALUES", {"numerics.n_steps": 60})
-    monkeypatch.setattr(figures, "FORMATS", ("png",))   # the formats _save writes
+    monkeypatch.setattr(plotting, "FORMATS", ("png",))   # the formats save() writes
     made = sweep.paper_fig7(tmp_path, quick=True, progress=False, comm=MPI.COMM_SELF)
     rows = {r["key"]: r for r in made["rows"]}
     fits = sweep.gm_exponents()

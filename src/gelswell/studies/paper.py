@@ -37,6 +37,8 @@ import numpy as np
 from gelswell.errors import ParameterError
 from gelswell.model.presets import PAPER_CASES, preset
 from gelswell.results import SwellingResult
+from gelswell.studies.plotting import pyplot, save
+from gelswell.studies.tables import table_row
 
 #: Reduced resolution of ``--quick`` (coarser meshes struggle with the initial jump).
 QUICK_VALUES = {"numerics.n_elements": 120, "numerics.n_steps": 120}
@@ -77,7 +79,6 @@ TF_FINAL_RADIUS = "root"
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8")
 #: Figures drawn by :func:`make_figures` from the three paper cases alone.
 CASE_FIGURES = ("fig3", "fig4", "fig5", "fig6")
-FORMATS = ("png", "pdf")
 
 
 # ------------------------------------------------------------------- running ----
@@ -194,19 +195,6 @@ def tf_stretch(fit, time_s, dry_radius: float) -> np.ndarray:
     modes = linear.surface_modes(fit.beta, linear.fit_n_modes(fit.beta))
     v = modes(fit.D * np.asarray(time_s, dtype=float) / a**2)
     return (a + (a - a0) * v) / dry_radius
-
-
-def _rel(computed: float, paper: float) -> float:
-    if paper is None or not math.isfinite(paper) or paper == 0 or not math.isfinite(computed):
-        return math.nan
-    return (computed - paper) / abs(paper)
-
-
-def table_row(key, quantity, case, unit, paper, computed, comment="") -> dict:
-    """One row of :func:`paper_table` (``rel_diff`` = (computed - paper) / |paper|)."""
-    return dict(key=key, quantity=quantity, case=case, unit=unit, paper=paper,
-                computed=float(computed), rel_diff=_rel(float(computed), paper),
-                comment=comment)
 
 
 #: The paper's final stretches (MODEL.md section 9; 1.14 MPa read off its Fig. 6a).
@@ -408,16 +396,6 @@ def read_table(path: str | Path) -> dict[str, dict]:
 
 
 # ------------------------------------------------------------------- figures ----
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    plt.rcParams.update({"font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9,
-                         "legend.fontsize": 7, "xtick.labelsize": 8, "ytick.labelsize": 8,
-                         "axes.grid": True, "grid.alpha": 0.3, "savefig.dpi": 150})
-    return plt
-
-
 def _hours_label(h: float) -> str:
     if h == 0:
         return "0 h"
@@ -459,19 +437,6 @@ def _profile_axes(ax, res: SwellingResult, field: str, scale: float = 1.0, legen
     ax.set_xlabel(r"dry radius $\rho = R/a$ (surface $\to$ centre)")
     if legend:
         ax.legend(ncol=2, loc="best", title="time", title_fontsize=7, handlelength=1.5)
-
-
-def _save(fig, out: Path, name: str, *, tight: bool = True) -> list[Path]:
-    """``out/name.png`` and ``.pdf``; ``tight=False`` for a figure in constrained layout
-    that must keep its own box (no second draw for a tight one)."""
-    paths = []
-    for ext in FORMATS:
-        p = out / f"{name}.{ext}"
-        fig.savefig(p, bbox_inches="tight" if tight else None)
-        paths.append(p)
-    import matplotlib.pyplot as plt
-    plt.close(fig)
-    return paths
 
 
 def _profile_grid(plt, results, rows, title, clip=()):
@@ -528,7 +493,7 @@ def _times_text(ax, results):
 
 
 def fig3(results, out: Path) -> list[Path]:
-    plt = _plt()
+    plt = pyplot()
     rows = [("stretch_t", 1.0, r"hoop stretch $\lambda_\theta = r/R$"),
             ("fluid_fraction", 1.0, r"fluid fraction $\varphi_f$"),
             ("mu_normalised", 1.0, r"$\tilde\mu = \mu/(\Omega N k_B T)$")]
@@ -552,11 +517,11 @@ def fig3(results, out: Path) -> list[Path]:
     if len(cases) > 1:
         _times_text(fig.add_subplot(gs[3, 1]), results)
     fig.suptitle("Fig. 3: state profiles at log-spaced times (colour: time, dark = early)")
-    return _save(fig, out, "fig3")
+    return save(fig, out, "fig3")
 
 
 def fig4(results, out: Path) -> list[Path]:
-    plt = _plt()
+    plt = pyplot()
     rows = [("sigma_eff_r_Pa", 1e-3, r"elastic radial stress $\sigma'_r$ (kPa)"),
             ("sigma_eff_t_Pa", 1e-3, r"elastic hoop stress $\sigma'_\theta$ (kPa)"),
             ("pore_pressure_Pa", 1e-6, "pore pressure p (MPa)\n(> 0 in compression)"),
@@ -569,11 +534,11 @@ def fig4(results, out: Path) -> list[Path]:
         ax.set_ylim(top=0.5)
         ax.set_ylabel(rows[3][2] + " (symlog)")
     axes[0, 0].legend(ncol=2, title="time", title_fontsize=7, fontsize=6, handlelength=1.5)
-    return _save(fig, out, "fig4")
+    return save(fig, out, "fig4")
 
 
 def fig5(results, out: Path) -> list[Path]:
-    plt = _plt()
+    plt = pyplot()
     cases = [c for c in PROFILE_CASES if c in results]
     fig = plt.figure(figsize=(7.6, 8.2), constrained_layout=True)
     gs = fig.add_gridspec(3, 2)
@@ -615,11 +580,11 @@ def fig5(results, out: Path) -> list[Path]:
     ax.set_title(r"(d) surface $\tilde\mu = \tilde\Pi + p/(N k_B T) = 0$")
     ax.legend(ncol=1, fontsize=6)
     fig.suptitle("Fig. 5: total stresses (profiles: colours as in Fig. 3) and surface histories")
-    return _save(fig, out, "fig5")
+    return save(fig, out, "fig5")
 
 
 def fig6(results, out: Path, *, show_fit_window: bool = True) -> list[Path]:
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(11.5, 3.6), constrained_layout=True)
     ax = axes[0]
     for c, res in results.items():
@@ -659,13 +624,13 @@ def fig6(results, out: Path, *, show_fit_window: bool = True) -> list[Path]:
     ax.legend(fontsize=6, loc="lower right")
     fig.suptitle("Fig. 6: surface stretch, actuation stress and early-time power laws "
                  "(time scale t = tau a^2/D(J_inf))")
-    return _save(fig, out, "fig6")
+    return save(fig, out, "fig6")
 
 
 def fig8(results: Mapping[str, SwellingResult], constant_chi: Mapping[str, SwellingResult],
          tf: Mapping, out: Path) -> list[Path]:
     """Fig. 8: full model (reference), constant chi (chi1 = 0, alpha = 220) and the TF fits."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 3.9), constrained_layout=True)
     ax, bx = axes
     for c, res in results.items():
@@ -697,7 +662,7 @@ def fig8(results: Mapping[str, SwellingResult], constant_chi: Mapping[str, Swell
     bx.legend(fontsize=7)
     fig.suptitle("Fig. 8: constant-$\\chi$ model and linear Tanaka-Fillmore fits against the "
                  "full model (chi1 = 0.04, alpha = 300)")
-    return _save(fig, out, "fig8")
+    return save(fig, out, "fig8")
 
 
 def make_figures(results: Mapping[str, SwellingResult], out: str | Path) -> list[Path]:

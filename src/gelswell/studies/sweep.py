@@ -64,7 +64,8 @@ from gelswell import __version__
 from gelswell.errors import ParameterError
 from gelswell.model.parameters import Parameters, split_key
 from gelswell.model.presets import preset
-from gelswell.studies.paper import _plt, _save, table_row
+from gelswell.studies.plotting import pyplot, save
+from gelswell.studies.tables import table_row
 
 #: ``solver`` values: the two transient solvers and the exact final state.
 SOLVERS = ("fem", "fd", "equilibrium")
@@ -807,7 +808,7 @@ def plot_sweep(sweep: SweepResult, out: str | Path) -> list[Path]:
     curve per case coloured by the value) and ``sweep_final`` (final stretch, surface stress
     and times to 90/95 % against the parameter), PNG and PDF."""
     out = Path(out)
-    plt = _plt()
+    plt = pyplot()
     key, rows, results = sweep.key, sweep.rows, sweep.results
     ok = [i for i, r in enumerate(rows) if r["status"] == "ok"]
     colors = _value_colors(sweep.values)
@@ -837,7 +838,7 @@ def plot_sweep(sweep: SweepResult, out: str | Path) -> list[Path]:
         axes[1].set_title("(b) actuation stress (< 0: compressive)")
         axes[1].legend(title=key, ncol=1 if len(ok) <= 8 else 2, fontsize=6, title_fontsize=7)
         fig.suptitle(f"sweep of {key} ({sweep.solver}, base '{sweep.base.name}')")
-        paths += _save(fig, out, "sweep_kinetics", tight=False)
+        paths += save(fig, out, "sweep_kinetics", tight=False)
     if ok:
         ncol = 3 if transient else 2
         fig, axes = plt.subplots(1, ncol, figsize=(3.7 * ncol, 3.4), constrained_layout=True)
@@ -877,7 +878,7 @@ def plot_sweep(sweep: SweepResult, out: str | Path) -> list[Path]:
         if transient:
             axes[2].set_title("(c) time to equilibrium")
         fig.suptitle(f"final values against {key} ({sweep.solver}, base '{sweep.base.name}')")
-        paths += _save(fig, out, "sweep_final", tight=False)
+        paths += save(fig, out, "sweep_final", tight=False)
     return paths
 
 
@@ -1171,7 +1172,7 @@ def _plain_log(ax) -> None:
 
 def _fig7_plot(out: Path, kin, eq, fits, ranges, quick: bool) -> list[Path]:
     import matplotlib
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 4, figsize=(15.5, 10.5), constrained_layout=True)
     # (a) G_m kinetics, colour ramp blue -> red with G_m
     s = kin["G_m"]
@@ -1320,7 +1321,7 @@ def _fig7_plot(out: Path, kin, eq, fits, ranges, quick: bool) -> list[Path]:
             transform=ax.transAxes)
     fig.suptitle("Fig. 7: parametric study (membrane law eq. 21; blue free, red "
                  r"$G_m$ = 2.24 MPa; crosses: preset values)")
-    return _save(fig, out, "fig7", tight=False)
+    return save(fig, out, "fig7", tight=False)
 
 
 # --------------------------------------------------------------------- CLI ----
