@@ -1,14 +1,14 @@
 """Every dolfinx-version-specific call of the project, and nowhere else.
 
-Written for dolfinx 0.5.2 (Debian 12).  For dolfinx 0.9 (Debian 13) the changes are:
-``ufl.FiniteElement``/``ufl.MixedElement`` + ``fem.FunctionSpace`` -> ``basix.ufl.element`` /
-``basix.ufl.mixed_element`` + ``fem.functionspace``; ``u.vector`` -> ``u.x.petsc_vec``;
-``form_compiler_params``/``jit_params`` -> ``..._options``.
+The rest of the code calls these functions (meshes, spaces, forms, expressions, PETSc
+assembly, boundary conditions, files) and never a dolfinx API that differs between versions.
+Written for dolfinx 0.5.2 (Debian 12).
 """
 from __future__ import annotations
 
 import logging
 
+import dolfinx.fem.petsc  # noqa: F401  (fem.petsc: explicit import needed in newer dolfinx)
 import numpy as np
 import ufl
 from dolfinx import fem, io, mesh
@@ -47,9 +47,12 @@ def form(expr, jit_options: dict | None = None):
     return fem.form(expr, jit_params=jit_options or {})
 
 
-def expression(expr, V):
-    """A compiled expression to interpolate ``expr`` into the space ``V``."""
-    return fem.Expression(expr, V.element.interpolation_points())
+def expression(expr, V=None, points: np.ndarray | None = None):
+    """A compiled expression of ``expr``, at the interpolation points of the space ``V`` or at
+    the reference ``points``."""
+    if points is None:
+        points = V.element.interpolation_points()
+    return fem.Expression(expr, points)
 
 
 def vertex_tags(msh, points: dict[int, float]):
@@ -88,3 +91,57 @@ def assemble_scalar(comm, compiled_form) -> float:
     """Global value of a compiled 0-form."""
     from mpi4py import MPI
     return comm.allreduce(fem.assemble_scalar(compiled_form), op=MPI.SUM)
+
+
+# ---------------------------------------------------------- PETSc assembly ----
+def create_vector(compiled_form) -> PETSc.Vec:
+    """A PETSc vector for the residual ``compiled_form``."""
+    return fem.petsc.create_vector(compiled_form)
+
+
+def create_matrix(compiled_form) -> PETSc.Mat:
+    """A PETSc matrix for the Jacobian ``compiled_form``."""
+    return fem.petsc.create_matrix(compiled_form)
+
+
+def assemble_vector(b: PETSc.Vec, compiled_form) -> None:
+    """Add the assembled ``compiled_form`` into ``b`` (local part, before ghost update)."""
+    fem.petsc.assemble_vector(b, compiled_form)
+
+
+def assemble_matrix(A: PETSc.Mat, compiled_form, bcs) -> None:
+    """Assemble ``compiled_form`` into ``A`` with Dirichlet rows/columns of ``bcs`` (no
+    final ``A.assemble()``)."""
+    fem.petsc.assemble_matrix(A, compiled_form, bcs=bcs)
+
+
+def apply_lifting(b: PETSc.Vec, forms, bcs, x0, alpha: float) -> None:
+    """Lifting of the Dirichlet conditions ``bcs`` (one list per form) into ``b``."""
+    fem.petsc.apply_lifting(b, forms, bcs, x0, alpha)
+
+
+def set_bc(b: PETSc.Vec, bcs, x0=None, alpha: float = 1.0) -> None:
+    """Dirichlet values (``alpha (g - x0)``) into ``b``."""
+    if x0 is None:
+        fem.petsc.set_bc(b, bcs)
+    else:
+        fem.petsc.set_bc(b, bcs, x0, alpha)
+
+
+# ------------------------------------------------------------- expressions ----
+def quadrature_points(cell_type_name: str, degree: int) -> np.ndarray:
+    """Reference points of the default quadrature of ``degree`` on a cell ("interval", ...)."""
+    import basix
+    pts, _ = basix.make_quadrature(getattr(basix.CellType, cell_type_name), degree)
+    return pts
+
+
+def eval_expression(expr, msh, cells: np.ndarray) -> np.ndarray:
+    """Values of the compiled expression ``expr`` on ``cells`` of ``msh``."""
+    return expr.eval(cells)
+
+
+def owned_cells(msh) -> np.ndarray:
+    """Indices of the cells this process owns."""
+    n = msh.topology.index_map(msh.topology.dim).size_local
+    return np.arange(n, dtype=np.int32)

@@ -1,17 +1,21 @@
-"""UFL residual of the mixed (u, mu) swelling problem (MODEL.md section 4).
+"""The mixed (u, mu) swelling problem over a Shape: mesh, spaces, UFL residual, boundary
+conditions and initial state (docs/model.md section 4).
 
-Unknowns: radial displacement ``u`` (units of the dry radius) and chemical potential ``mu``
-(units of kT) on the dry radius rho in [0, 1].  Stresses in kT/Omega, time tau = D0 t / a^2.
+Unknowns: displacement ``u`` (units of the dry size ``geometry.a``) and chemical potential
+``mu`` (units of kT).  Stresses in kT/Omega, time tau = D0 t / a^2.  Everything that depends
+on the geometry (measure weight, F(u), its variation, gradients, the named boundaries, the
+membrane traction) comes from the shape (:mod:`gelswell.geometry`).
 
-Mechanics at the new time level, for all v with v(0) = 0:
-    int s(F, mu) : dF(v) rho^2 drho + lambda_t(1)^2 P_m(lambda_t(1)) v(1) = 0
-Solvent, theta-method on the flux, for all q with q(1) = 0:
-    int (J - J_n) q rho^2 drho + dt int [theta M grad mu . grad q + (1 - theta) M_n grad mu_n . grad q] rho^2 drho = 0
+Mechanics at the new time level, for all v with v = 0 on the symmetry boundary:
+    int s(F, mu) : dF(v) w dX + int_bath t_m(u) v dA = 0     (t_m: the membrane's Robin traction)
+Solvent, theta-method on the flux, for all q with q = 0 on the bath:
+    int (J - J_n) q w dX + dt int [theta M grad mu . grad q + (1 - theta) M_n grad mu_n . grad q] w dX = 0
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import ufl
 from dolfinx import fem
 from petsc4py import PETSc
@@ -20,8 +24,6 @@ from gelswell.fem import compat
 from gelswell.geometry.radial import Sphere, shape_of
 from gelswell.model import constitutive as cl
 from gelswell.model.parameters import Parameters
-
-SURFACE, CENTRE = 1, 2
 
 
 def constants(msh, params: Parameters) -> cl.Coefficients:
@@ -37,9 +39,17 @@ def constants(msh, params: Parameters) -> cl.Coefficients:
                            log_floor=params.numerics.log_floor)
 
 
+def graded_mesh(comm, n_cells: int, grading: float):
+    """Mesh of [0, 1], cells shrinking toward rho = 1: x -> 1 - (1 - x)^grading."""
+    msh = compat.interval_mesh(comm, n_cells)
+    x = msh.geometry.x
+    x[:, 0] = 1.0 - (1.0 - x[:, 0]) ** grading
+    return msh
+
+
 @dataclass
 class MixedProblem:
-    """The forms and functions of one run."""
+    """The mesh, forms, functions and boundary conditions of one run."""
 
     geom: Sphere
     W: fem.FunctionSpace
@@ -54,9 +64,23 @@ class MixedProblem:
     jacobian: ufl.Form
     dx: ufl.Measure
     ds: ufl.Measure
+    tag: dict                # boundary name -> facet tag
+    J0: float = 1.0
+    bcs: list | None = None
+    mu_b: fem.Constant | None = None       # bath value of mu (0 but inside a continuation)
+    bath_mu_dofs: np.ndarray | None = None
+
+    @property
+    def msh(self):
+        return self.W.mesh
+
+    def ds_of(self, name: str):
+        """Surface measure of the named boundary."""
+        return self.ds(self.tag[name])
 
 
-def build(msh, params: Parameters, facet_tags) -> MixedProblem:
+def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
+    """The forms of the mixed problem on ``msh`` with boundaries ``tag`` (name -> facet tag)."""
     num = params.numerics
     geom = shape_of(params).bind(msh)
     W = compat.mixed_space(msh, num.degree_u, num.degree_mu)
@@ -77,11 +101,11 @@ def build(msh, params: Parameters, facet_tags) -> MixedProblem:
     F, F_n = geom.F(u), geom.F(u_n)
     J, J_n = ufl.det(F), ufl.det(F_n)
 
-    # mechanics, MODEL.md section 4 (nominal stress of section 3, tensor form)
+    # mechanics, docs/model.md section 4 (nominal stress of section 3, tensor form)
     s = cl.nominal_stress(F, mu, c)
     R_mech = ufl.inner(s, geom.dF(v)) * wgt * dx
     if c.law != "none":
-        R_mech += geom.membrane_traction(u, c) * v * ds(SURFACE)  # Robin traction, section 5
+        R_mech += geom.membrane_traction(u, c) * v * ds(tag["bath"])  # Robin traction, section 5
 
     # solvent: Darcy flux with the mobility tensor M = (D/D0)(J-1) C^-1 (eq. 14-15)
     flux = ufl.dot(cl.mobility(F, c), geom.grad(mu))
@@ -91,6 +115,44 @@ def build(msh, params: Parameters, facet_tags) -> MixedProblem:
 
     R = R_mech + R_solv
     dw = ufl.TrialFunction(W)
-    return MixedProblem(geom=geom, W=W, w=w, w_n=w_n, w_trial=fem.Function(W), c=c, dt=dt, theta=theta, residual=R,
-                        residual_solvent=R_solv, jacobian=ufl.derivative(R, w, dw),
-                        dx=dx, ds=ds)
+    return MixedProblem(geom=geom, W=W, w=w, w_n=w_n, w_trial=fem.Function(W), c=c, dt=dt,
+                        theta=theta, residual=R, residual_solvent=R_solv,
+                        jacobian=ufl.derivative(R, w, dw), dx=dx, ds=ds, tag=tag,
+                        J0=params.material.J0)
+
+
+def boundary_conditions(prob: MixedProblem, tags, fdim: int) -> None:
+    """u = 0 on the symmetry boundary, mu = mu_b on the bath (mu_b stays 0, the bath; it
+    differs from 0 only inside the Newton continuation of a step that starts from a state
+    with another surface value: the jump at t = 0+)."""
+    W = prob.W
+    prob.mu_b = fem.Constant(prob.msh, PETSc.ScalarType(0.0))
+    prob.bath_mu_dofs = compat.sub_dofs(W, 1, fdim, tags.find(prob.tag["bath"]))
+    fixed = compat.sub_dofs(W, 0, fdim, tags.find(prob.tag["symmetry"]))
+    prob.bcs = [compat.zero_bc(W, 0, fixed),
+                compat.constant_bc(W, 1, prob.bath_mu_dofs, prob.mu_b)]
+
+
+def initial_state(prob: MixedProblem, params: Parameters) -> float:
+    """Uniform, stress-free J0 (docs/model.md section 4) into w_n and w; returns mu0."""
+    J0 = params.material.J0
+    lam0 = J0 ** (1.0 / 3.0)
+    mu0 = float(cl.initial_chemical_potential(J0, cl.Coefficients.from_parameters(params)))
+    prob.w_n.sub(0).interpolate(lambda x: (lam0 - 1.0) * x[0])
+    prob.w_n.sub(1).interpolate(lambda x: np.full(x.shape[1], mu0))
+    prob.w_n.x.scatter_forward()
+    prob.w.x.array[:] = prob.w_n.x.array
+    return mu0
+
+
+def setup(comm, params: Parameters) -> MixedProblem:
+    """Mesh, named boundaries, forms, boundary conditions and initial state of a run."""
+    num = params.numerics
+    shape = shape_of(params)
+    msh = graded_mesh(comm, num.n_elements, num.grading)
+    tag = {name: i + 1 for i, name in enumerate(shape.boundaries)}
+    facet_tags, fdim = compat.vertex_tags(
+        msh, {tag[name]: x0 for name, x0 in shape.boundaries.items()})
+    prob = build(msh, params, facet_tags, tag)
+    boundary_conditions(prob, facet_tags, fdim)
+    return prob

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import ufl
 
+from gelswell.model import constitutive as cl
 from gelswell.model import membrane
 
 
@@ -74,6 +75,21 @@ class Sphere:
     def inflow_rate(self, mobility_rr, mu):
         """Inflow through the bath face per dry volume and unit tau (on ``ds(bath)``)."""
         return self.surface_to_volume * mobility_rr * mu.dx(0)
+
+    def profile_fields(self, u, mu, c, unit: float) -> dict:
+        """The profiles of :data:`gelswell.results.result.PROFILE_FIELDS` as UFL expressions
+        (stresses times ``unit`` = kT/Omega in Pa), defined up to the centre."""
+        lr, lt = self.stretches(u, at_centre=True)
+        J = lr * lt**2
+        se_r, se_t = cl.radial_effective_stresses(lr, lt, c)
+        p = cl.pore_pressure(J, mu, c)
+        return {
+            "stretch_t": lt, "stretch_r": lr, "J": J, "fluid_fraction": 1 - 1 / J,
+            "mu_normalised": mu / c.n, "sigma_eff_r_Pa": se_r * unit,
+            "sigma_eff_t_Pa": se_t * unit, "pore_pressure_Pa": p * unit,
+            "osmotic_normalised": cl.mu_mix(J, c) / c.n,
+            "sigma_r_Pa": (se_r - p) * unit, "sigma_t_Pa": (se_t - p) * unit,
+        }
 
     # ---- the bath face ----
     def face_stretch(self, u):

@@ -1,0 +1,177 @@
+"""PETSc SNES for one time step: callbacks, the Newton domain guard, the continuation
+through the jump at t = 0+, and the options under the prefix ``gelswell_``.
+
+Each time step is one SNES solve (Newton, direct LU by MUMPS by default) with its Jacobian
+from UFL.  Options live under the prefix ``gelswell_``, so ``-gelswell_snes_monitor``
+(command line, or ``PETSC_OPTIONS``) and friends work.
+"""
+from __future__ import annotations
+
+import numpy as np
+import ufl
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from gelswell.fem import compat
+
+OPTIONS_PREFIX = "gelswell_"
+#: Newton iterates keep J above 1 + GUARD_FRACTION (J0 - 1) (see DomainGuard)
+GUARD_FRACTION = 0.25
+DEFAULT_PETSC_OPTIONS = {
+    "snes_type": "newtonls",
+    # Full Newton steps: near the swelling front the first iterate may raise the residual a
+    # lot before converging quadratically; a norm-decrease line search rejects those steps.
+    "snes_linesearch_type": "basic",
+    "snes_divergence_tolerance": -1,
+    "ksp_type": "preonly",
+    "pc_type": "lu",
+    "pc_factor_mat_solver_type": "mumps",
+}
+
+
+class SNESProblem:
+    """Residual and Jacobian callbacks for PETSc SNES (dolfinx demo pattern)."""
+
+    def __init__(self, F, J, w, bcs, jit_options=None):
+        self.L = compat.form(F, jit_options)
+        self.a = compat.form(J, jit_options)
+        self.w = w
+        self.bcs = bcs
+
+    def F(self, snes, x, b):
+        x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+        x.copy(compat.petsc_vec(self.w))
+        compat.petsc_vec(self.w).ghostUpdate(addv=PETSc.InsertMode.INSERT,
+                                             mode=PETSc.ScatterMode.FORWARD)
+        with b.localForm() as b_local:
+            b_local.set(0.0)
+        compat.assemble_vector(b, self.L)
+        compat.apply_lifting(b, [self.a], [self.bcs], [x], -1.0)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        compat.set_bc(b, self.bcs, x, -1.0)
+
+    def J(self, snes, x, A, P):
+        A.zeroEntries()
+        compat.assemble_matrix(A, self.a, self.bcs)
+        A.assemble()
+
+
+class DomainGuard:
+    """SNES line-search pre-check that keeps Newton iterates physical.
+
+    The trial state x - y is evaluated at the quadrature points of every cell; while its
+    smallest swelling ratio J falls below ``J_floor`` (> 1: ln(J - 1) and the mobility are
+    defined only for J > 1), the step y is halved.  Converged states never come near the
+    floor (J >= J0 in the model), so the solution is unchanged; only wild iterates are tamed.
+    """
+
+    def __init__(self, prob, J_floor: float, comm, quadrature_degree: int):
+        u, _ = ufl.split(prob.w_trial)
+        J = ufl.det(prob.geom.F(u))
+        msh = prob.W.mesh
+        pts = compat.quadrature_points(msh.ufl_cell().cellname(), quadrature_degree)
+        self.expr = compat.expression(J, points=pts)
+        self.msh = msh
+        self.cells = compat.owned_cells(msh)
+        self.trial = prob.w_trial
+        self.J_floor = J_floor
+        self.comm = comm
+        self.halvings = 0
+
+    def min_J(self) -> float:
+        vals = compat.eval_expression(self.expr, self.msh, self.cells)
+        local = float(np.min(vals)) if vals.size else np.inf
+        if not np.isfinite(local):
+            local = -np.inf
+        return self.comm.allreduce(local, op=MPI.MIN)
+
+    def __call__(self, x, y):
+        alpha = 1.0
+        tv = compat.petsc_vec(self.trial)
+        for _ in range(40):
+            x.copy(tv)
+            tv.axpy(-alpha, y)
+            tv.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+            if self.min_J() > self.J_floor:
+                break
+            alpha *= 0.5
+            self.halvings += 1
+        if alpha < 1.0:
+            y.scale(alpha)
+
+
+def set_default_options(prefix: str, defaults: dict, overrides: dict | None) -> None:
+    """Put ``defaults`` into PETSc's options database unless already set, then ``overrides``."""
+    opts = PETSc.Options()
+    for k, v in defaults.items():
+        if not opts.hasName(prefix + k):
+            opts[prefix + k] = v
+    for k, v in (overrides or {}).items():
+        opts[prefix + k] = v
+
+
+def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None):
+    """(snes, callbacks, guard) for the mixed problem ``prob`` with its Dirichlet ``bcs``."""
+    problem = SNESProblem(prob.residual, prob.jacobian, prob.w, bcs)
+    b = compat.create_vector(problem.L)
+    A = compat.create_matrix(problem.a)
+    snes = PETSc.SNES().create(comm)
+    snes.setOptionsPrefix(OPTIONS_PREFIX)
+    set_default_options(OPTIONS_PREFIX, DEFAULT_PETSC_OPTIONS, petsc_options)
+    snes.setFunction(problem.F, b)
+    snes.setJacobian(problem.J, A)
+    # stol = 0: a step shortened by the domain guard must not count as convergence
+    snes.setTolerances(rtol=numerics.snes_rtol, atol=numerics.snes_atol, stol=0.0,
+                       max_it=numerics.snes_max_it)
+    snes.setFromOptions()
+    J0 = prob.J0
+    guard = DomainGuard(prob, 1.0 + GUARD_FRACTION * (J0 - 1.0), comm, numerics.quadrature_degree)
+    snes.setLineSearchPreCheck(guard)
+    return snes, problem, guard
+
+
+def snes_solve(snes, x, w, bcs, comm):
+    """One SNES solve from ``x``; (converged, reason, iterations)."""
+    compat.set_bc(x, bcs)
+    x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+    snes.solve(None, x)
+    reason = snes.getConvergedReason()
+    ok = reason > 0 and np.isfinite(snes.getFunctionNorm())
+    if ok:
+        w.x.scatter_forward()
+        ok = bool(comm.allreduce(np.all(np.isfinite(w.x.array)), op=MPI.LAND))
+    return ok, reason, snes.getIterationNumber()
+
+
+def continuation_solve(snes, x, w, bcs, mu_b, mu_start, comm, max_levels: int = 5):
+    """Solve the step; if the surface value jumps (mu_start != 0), reach mu_b = 0 by Newton
+    continuation in the boundary value (mu_b = (1 - s) mu_start, s -> 1 adaptively).
+
+    Only the last solve, with mu_b = 0, is the time step: the intermediate ones only supply
+    Newton's initial guess, so the discrete problem solved is the one with the jump.
+    """
+    mu_b.value = 0.0
+    if mu_start == 0.0:
+        return snes_solve(snes, x, w, bcs, comm)
+    w_good = w.x.array.copy()
+    s, ds, its_total = 0.0, 1.0, 0
+    reason = 0
+    for _ in range(200):
+        s_try = min(1.0, s + ds)
+        mu_b.value = (1.0 - s_try) * mu_start
+        ok, reason, its = snes_solve(snes, x, w, bcs, comm)
+        its_total += its
+        if ok:
+            s = s_try
+            w_good[:] = w.x.array
+            if s >= 1.0:
+                mu_b.value = 0.0
+                return True, reason, its_total
+            ds *= 1.5
+        else:
+            w.x.array[:] = w_good
+            ds *= 0.25
+            if ds < 0.25**max_levels:
+                break
+    mu_b.value = 0.0
+    return False, reason, its_total
