@@ -35,7 +35,8 @@ def main():
     ap.add_argument("--hours", type=float, default=20.0)
     ap.add_argument("--levels", type=int, default=4)
     ap.add_argument("--base", type=int, default=None, help="N0 (steps) or M0 (cells)")
-    ap.add_argument("--fixed", type=int, default=None, help="cells (time study) or steps (space study)")
+    ap.add_argument("--fixed", type=int, default=None,
+                    help="cells (time study) or steps (space study)")
     args = ap.parse_args()
 
     params = parameters.preset(args.preset)
@@ -51,7 +52,8 @@ def main():
         base = args.base or 60
         n_el = args.fixed or num.n_elements
         Ns = [base * 2**k for k in range(args.levels)]
-        ref = run(params, tau_end, spt, base * 2**(args.levels + 1), first(base * 2**(args.levels + 1)), n_el)
+        n_ref = base * 2**(args.levels + 1)
+        ref = run(params, tau_end, spt, n_ref, first(n_ref), n_el)
         runs = [run(params, tau_end, spt, N, first(N), n_el) for N in Ns]
         idx = lambda N: np.rint(s_probe * N).astype(int)  # noqa: E731
         ref_vals = ref.stretch[idx(base * 2**(args.levels + 1))]
@@ -75,14 +77,16 @@ def main():
     eq = equilibrium.solve(params).stretch
     print(f"# {args.preset}, {args.kind} convergence, t_end = {args.hours} h, "
           f"equilibrium stretch {eq:.6f}")
-    head = f"| {label} | " + " | ".join(f"err @ {t:.3g} h" for t in t_h) + " | order (max err) | wall s |"
+    head = (f"| {label} | " + " | ".join(f"err @ {t:.3g} h" for t in t_h)
+            + " | order (max err) | wall s |")
     print(head)
     print("|" + "---|" * (len(t_h) + 3))
     prev = None
     for n, e, r in zip(sizes, errs, runs):
         m = float(np.max(e))
         order = "" if prev is None else f"{math.log2(prev / m):.2f}"
-        print(f"| {n} | " + " | ".join(f"{x:.2e}" for x in e) + f" | {order} | {r.stats['wall_s']:.1f} |")
+        print(f"| {n} | " + " | ".join(f"{x:.2e}" for x in e)
+              + f" | {order} | {r.stats['wall_s']:.1f} |")
         prev = m
     print(f"reference: {label} = {base * 2**(args.levels + 1)}" if args.kind == "space"
           else f"reference: n_steps = {base * 2**(args.levels + 1)}")

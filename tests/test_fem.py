@@ -126,7 +126,8 @@ def test_cli_run_writes_the_outputs(tmp_path, capsys):
                 "time_to_99pct_h", "parameters", "time_scale"):
         assert key in s
     assert s["time_scale"] == "paper"
-    assert abs(s["equilibrium_stretch"] - equilibrium.solve(preset("membrane-2.24MPa")).stretch) < 1e-14
+    root = equilibrium.solve(preset("membrane-2.24MPa")).stretch
+    assert abs(s["equilibrium_stretch"] - root) < 1e-14
     assert "time_scale=paper" in (out / "history.csv").read_text().splitlines()[0]
 
 

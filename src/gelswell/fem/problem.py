@@ -9,7 +9,8 @@ membrane traction) comes from the shape (:mod:`gelswell.geometry`).
 Mechanics at the new time level, for all v with v = 0 on the symmetry boundary:
     int s(F, mu) : dF(v) w dX + int_bath t_m(u) v dA = 0     (t_m: the membrane's Robin traction)
 Solvent, theta-method on the flux, for all q with q = 0 on the bath:
-    int (J - J_n) q w dX + dt int [theta M grad mu . grad q + (1 - theta) M_n grad mu_n . grad q] w dX = 0
+    int (J - J_n) q w dX
+      + dt int [theta M grad mu . grad q + (1 - theta) M_n grad mu_n . grad q] w dX = 0
 """
 from __future__ import annotations
 

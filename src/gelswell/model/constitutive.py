@@ -198,7 +198,8 @@ def permeability_unshifted(J, c: Coefficients):
 
 
 def mobility(F, c: Coefficients):
-    """Mobility tensor M = (D(J)/D0) (J - 1) C^-1, C = F^T F (reference-configuration Darcy, eq. 14)."""
+    """Mobility tensor M = (D(J)/D0) (J - 1) C^-1, C = F^T F (reference-configuration Darcy,
+    eq. 14)."""
     o = ops(F)
     J = o.det(F)
     Cinv = o.inv(o.dot(o.transpose(F), F))
@@ -228,6 +229,7 @@ def radial_mobility(lam_r, lam_t, c: Coefficients):
 
 
 def initial_chemical_potential(J0, c: Coefficients):
-    """Stress-free uniform state J0: mu0 = mu_mix(J0) + n (lambda0^2 - 1)/J0 (MODEL.md section 4)."""
+    """Stress-free uniform state J0: mu0 = mu_mix(J0) + n (lambda0^2 - 1)/J0
+    (docs/model.md section 4)."""
     lam0 = J0 ** (1.0 / 3.0)
     return mu_mix(J0, c) + c.n * (lam0**2 - 1) / J0

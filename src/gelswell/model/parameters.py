@@ -46,7 +46,8 @@ class Material:
 
     T: float = 298.0            # temperature, K
     Omega: float = 2.99e-29     # volume of a water molecule, m^3
-    N: float = 1.843e25         # chains per dry volume, m^-3 (G = N k T / J^(1/3), G = 23.89 kPa at J = 32)
+    # chains per dry volume, m^-3 (G = N k T / J^(1/3), G = 23.89 kPa at J = 32)
+    N: float = 1.843e25
     alpha: float = 300.0        # polymer / solvent molecular volume ratio
     chi0: float = 0.49          # chi = chi0 + chi1 phi (1 - phi)
     chi1: float = 0.04
@@ -275,7 +276,8 @@ def split_key(key: str) -> tuple[str, str]:
     return sec, name
 
 
-def apply_values(base: Parameters, values: Mapping[str, Any], *, name: str | None = None) -> Parameters:
+def apply_values(base: Parameters, values: Mapping[str, Any], *,
+                 name: str | None = None) -> Parameters:
     per_section: dict[str, dict[str, Any]] = {s: {} for s in SECTIONS}
     for key, raw in values.items():
         sec, fname = split_key(key)

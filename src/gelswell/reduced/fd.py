@@ -212,7 +212,8 @@ class ReducedProblem:
         return float(x[2 * self.N - 1]) ** (1.0 / 3.0), float(x[2 * self.N])
 
     def profiles(self, x) -> dict[str, np.ndarray]:
-        """Every field of :data:`gelswell.results.PROFILE_FIELDS` at the cell centres and rho = 1."""
+        """Every field of :data:`gelswell.results.PROFILE_FIELDS` at the cell centres and
+        rho = 1."""
         c, n = self.c, self.c.n
         unit = self.params.material.stress_unit
         J, L, Js = self.split(x)
@@ -331,6 +332,110 @@ def newton(prob: ReducedProblem, x, J_old, F_old, dt, theta, *, atol, xtol, max_
 
 
 # ----------------------------------------------------------------- solve ----
+class FdRun:
+    """One run of the reduced solver: the problem, its state and the step callbacks of
+    :func:`gelswell.stepping.march`."""
+
+    def __init__(self, params: Parameters, seconds_per_tau: float, out_dir, opts: dict):
+        self.params, self.num = params, params.numerics
+        self.seconds_per_tau, self.out_dir, self.opts = seconds_per_tau, out_dir, opts
+        self.wall0 = _time.perf_counter()
+        self.prob = ReducedProblem(params, opts["n_points"], opts["grading"])
+        self.J0 = params.material.J0
+        self.run = RunRecorder(params, "fd", seconds_per_tau, equilibrium.solve(params).stretch,
+                               Sphere())
+        self.x = self.prob.initial_state()
+        self.F = self.prob.fluxes(self.x)   # zero: uniform stress-free state
+        self.x_prev = self.dt_prev = None
+        self.flux_integral = 0.0
+        self.rejections: list = []          # (tau, dt, reason) of the first 20 failed attempts
+        self.stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0,
+                      "n_points": self.prob.N, "grading": opts["grading"],
+                      "theta": opts["theta"], "n_startup": opts["n_startup"],
+                      "growth_rate": opts["growth_rate"]}
+
+    def record(self, tau):
+        prob, x = self.prob, self.x
+        lam, Js = prob.surface(x)
+        self.run.record(tau, lam, Js, float(x[2 * prob.N - 1]) - self.J0,   # lambda_t(1)^3 - J0
+                        self.flux_integral)
+
+    def snapshot(self, tau):
+        self.run.snapshot(tau, self.prob.profiles(self.x))
+
+    def result(self, complete: bool, message: str = "") -> SwellingResult:
+        return self.run.result(self.prob.rho, complete, message, dict(
+            self.stats, wall_s=_time.perf_counter() - self.wall0, rejections=self.rejections))
+
+    def _newton(self, dt, th):
+        prob, x, o = self.prob, self.x, self.opts
+        J_old = x[0:2 * prob.N:2].copy()
+        guesses = [x]
+        if o["predictor"] and self.x_prev is not None:
+            guesses.insert(0, _extrapolate(self.x_prev, x, dt / self.dt_prev, prob.N))
+        for i, guess in enumerate(guesses):
+            try:
+                return newton(prob, guess.copy(), J_old, self.F, dt, th, atol=o["newton_atol"],
+                              xtol=o["newton_xtol"], max_it=o["newton_max_it"])
+            except _NewtonFailure:
+                if i == len(guesses) - 1:     # the last guess is the old state itself
+                    raise
+
+    def attempt(self, k, tau, dt, th):
+        try:
+            x_new, its = self._newton(dt, th)
+        except _NewtonFailure as exc:
+            if len(self.rejections) < 20:
+                self.rejections.append((tau, dt, str(exc)))
+            raise StepRejected(str(exc)) from None
+        F_new = self.prob.fluxes(x_new)
+        # theta-weighted surface inflow: the same weights as the cell balances, so the
+        # discrete water balance is exact
+        self.flux_integral += 3.0 * dt * (th * F_new[-1] + (1 - th) * self.F[-1])
+        # the initial state is no solution of the scheme (J_s jumps at 0+): extrapolate only
+        # from computed steps
+        self.x_prev, self.dt_prev = (self.x, dt) if tau > 0 else (None, None)
+        self.x, self.F = x_new, F_new
+        self.stats["newton_iterations"] += its
+
+    def accept(self, tau):
+        self.record(tau)
+
+    def give_up(self, tau, dt, reason):
+        where = f" in {self.out_dir}/" if self.out_dir is not None else ""
+        return (f"the fd solver stopped at tau = {tau:.6g} "
+                f"(t = {tau * self.seconds_per_tau / 3600:.6g} h): Newton did not "
+                f"converge after {self.num.max_cutbacks} step halvings (last step "
+                f"{dt:.3g}: {reason}); the result up to that time is kept{where}. Try a "
+                "smaller numerics.first_step, more numerics.n_steps or more n_points.")
+
+
+def _options(params: Parameters, tau_end: float, given: dict) -> dict:
+    """The run options: keyword values, else ``params.numerics``; checked."""
+    num = params.numerics
+    o = dict(given)
+    defaults = {"theta": num.theta, "grading": num.grading, "n_steps": num.n_steps,
+                "n_startup": num.n_startup, "newton_max_it": num.snes_max_it,
+                "first_step": num.first_step}
+    for k, v in defaults.items():
+        if o.get(k) is None:
+            o[k] = v
+    o["theta"], o["grading"] = float(o["theta"]), float(o["grading"])
+    for k in ("n_steps", "n_startup", "newton_max_it"):
+        o[k] = int(o[k])
+    if not 0.5 <= o["theta"] <= 1.0:
+        raise ParameterError(f"theta = {o['theta']!r} is not allowed: it must lie in [0.5, 1].")
+    if not (math.isfinite(tau_end) and tau_end > 0):
+        raise ParameterError(f"tau_end = {tau_end!r} is not allowed: it must be positive.")
+    if o.get("growth_rate") is None:
+        fs = float(o["first_step"])
+        if not fs < tau_end:
+            raise ParameterError(f"first_step = {fs!r} is not allowed: it must be smaller than "
+                                 f"tau_end = {tau_end!r}.")
+        o["growth_rate"] = _growth_rate(tau_end, o["n_steps"], fs)
+    return o
+
+
 def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
           out_dir: str | Path | None = None, progress: bool = False, comm=None,
           n_points: int = 200, grading: float | None = None, theta: float | None = None,
@@ -354,109 +459,29 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     Raises :class:`SolverFailure` (with the partial result) if a step fails after
     ``numerics.max_cutbacks`` halvings.
     """
-    wall0 = _time.perf_counter()
-    num = params.numerics
-    theta = num.theta if theta is None else float(theta)
-    grading = num.grading if grading is None else float(grading)
-    if not 0.5 <= theta <= 1.0:
-        raise ParameterError(f"theta = {theta!r} is not allowed: it must lie in [0.5, 1].")
-    n_steps = num.n_steps if n_steps is None else int(n_steps)
-    n_startup = num.n_startup if n_startup is None else int(n_startup)
-    newton_max_it = num.snes_max_it if newton_max_it is None else int(newton_max_it)
-    if not (math.isfinite(tau_end) and tau_end > 0):
-        raise ParameterError(f"tau_end = {tau_end!r} is not allowed: it must be positive.")
-    if growth_rate is None:
-        fs = num.first_step if first_step is None else float(first_step)
-        if not fs < tau_end:
-            raise ParameterError(f"first_step = {fs!r} is not allowed: it must be smaller than "
-                                 f"tau_end = {tau_end!r}.")
-        growth_rate = _growth_rate(tau_end, n_steps, fs)
-    grid = time_grid_c(tau_end, n_steps, growth_rate)
+    o = _options(params, tau_end, dict(
+        n_points=n_points, grading=grading, theta=theta, n_steps=n_steps,
+        first_step=first_step, growth_rate=growth_rate, n_startup=n_startup,
+        newton_atol=newton_atol, newton_xtol=newton_xtol, newton_max_it=newton_max_it,
+        predictor=predictor))
+    grid = time_grid_c(tau_end, o["n_steps"], o["growth_rate"])
     root = comm is None or comm.rank == 0
-
-    prob = ReducedProblem(params, n_points, grading)
-    J0 = params.material.J0
-    run = RunRecorder(params, "fd", seconds_per_tau, equilibrium.solve(params).stretch,
-                      Sphere())
-
+    run = FdRun(params, seconds_per_tau, out_dir, o)
     if profile_tau is None:
-        profile_tau = output_times(grid, num.n_profiles)
+        profile_tau = output_times(grid, params.numerics.n_profiles)
     profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
-
-    x = prob.initial_state()
-    F = prob.fluxes(x)                   # zero: uniform stress-free state
-    flux_integral = 0.0
-    rejections: list = []               # (tau, dt, reason) of the first 20 failed attempts
-    stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0,
-             "n_points": prob.N, "grading": grading, "theta": theta, "n_startup": n_startup,
-             "growth_rate": growth_rate}
-
-    def record(tau):
-        lam, Js = prob.surface(x)
-        run.record(tau, lam, Js, float(x[2 * prob.N - 1]) - J0,   # lambda_t(1)^3 - J0
-                   flux_integral)
-
-    def snapshot(tau):
-        run.snapshot(tau, prob.profiles(x))
-
-    def make_result(complete: bool, message: str = "") -> SwellingResult:
-        return run.result(prob.rho, complete, message, dict(
-            stats, wall_s=_time.perf_counter() - wall0, rejections=rejections))
-
-    record(0.0)
+    run.record(0.0)
     bar = None
     if progress and root:
         from tqdm import tqdm
         bar = tqdm(total=len(grid) - 1, desc=f"fd {params.name}", unit="step", leave=False)
-
-    state = {"x": x, "F": F, "x_prev": None, "dt_prev": None, "flux": 0.0}
-
-    def attempt(k, tau, dt, th):
-        x, F = state["x"], state["F"]
-        J_old = x[0:2 * prob.N:2].copy()
-        guesses = [x]
-        if predictor and state["x_prev"] is not None:
-            guesses.insert(0, _extrapolate(state["x_prev"], x, dt / state["dt_prev"], prob.N))
-        for i, guess in enumerate(guesses):
-            try:
-                x_new, its = newton(prob, guess.copy(), J_old, F, dt, th, atol=newton_atol,
-                                    xtol=newton_xtol, max_it=newton_max_it)
-                break
-            except _NewtonFailure as exc:
-                if i == len(guesses) - 1:     # the last guess is the old state itself
-                    if len(rejections) < 20:
-                        rejections.append((tau, dt, str(exc)))
-                    raise StepRejected(str(exc)) from None
-        F_new = prob.fluxes(x_new)
-        # theta-weighted surface inflow: the same weights as the cell balances, so the
-        # discrete water balance is exact
-        state["flux"] += 3.0 * dt * (th * F_new[-1] + (1 - th) * F[-1])
-        # the initial state is no solution of the scheme (J_s jumps at 0+): extrapolate only
-        # from computed steps
-        state["x_prev"], state["dt_prev"] = (x, dt) if tau > 0 else (None, None)
-        state["x"], state["F"] = x_new, F_new
-        stats["newton_iterations"] += its
-
-    def accept(tau):
-        nonlocal x, flux_integral
-        x, flux_integral = state["x"], state["flux"]
-        record(tau)
-
-    def give_up(tau, dt, reason):
-        return (f"the fd solver stopped at tau = {tau:.6g} "
-                f"(t = {tau * seconds_per_tau / 3600:.6g} h): Newton did not "
-                f"converge after {num.max_cutbacks} step halvings (last step "
-                f"{dt:.3g}: {reason}); the result up to that time is kept"
-                + (f" in {out_dir}/" if out_dir is not None else "")
-                + ". Try a smaller numerics.first_step, more numerics.n_steps "
-                "or more n_points.")
-
     try:
-        tau = march(grid, theta=theta, n_startup=n_startup, max_cutbacks=num.max_cutbacks,
-                    attempt=attempt, accept=accept, outputs=profile_tau, snapshot=snapshot,
-                    give_up=give_up, stats=stats, bar=bar)
+        march(grid, theta=o["theta"], n_startup=o["n_startup"],
+              max_cutbacks=params.numerics.max_cutbacks, attempt=run.attempt,
+              accept=run.accept, outputs=profile_tau, snapshot=run.snapshot,
+              give_up=run.give_up, stats=run.stats, bar=bar)
     except (SolverFailure, KeyboardInterrupt) as exc:
-        res = make_result(False, str(exc) or "interrupted")
+        res = run.result(False, str(exc) or "interrupted")
         if root and out_dir is not None:
             res.save(out_dir)
         if isinstance(exc, SolverFailure):
@@ -465,7 +490,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     finally:
         if bar is not None:
             bar.close()
-    res = make_result(True)
+    res = run.result(True)
     if root and out_dir is not None:
         res.save(out_dir)
     return res

@@ -207,7 +207,8 @@ class SwellingResult:
         summ = json.loads((out / "summary.json").read_text())
         res = cls(
             tau=hist["tau"], time_s=hist["time_s"],
-            series={k: v for k, v in hist.items() if k in SERIES}, solver=summ["solver"], time_scale=summ["time_scale"],
+            series={k: v for k, v in hist.items() if k in SERIES}, solver=summ["solver"],
+            time_scale=summ["time_scale"],
             seconds_per_tau=summ["seconds_per_tau"],
             equilibrium_stretch=summ["equilibrium_stretch"],
             parameters=summ["parameters"], complete=summ["complete"],
