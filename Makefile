@@ -1,13 +1,13 @@
 # gelswell: the commands the README gives.
 #   make paper   set up, then reproduce the paper's figures into results/paper/
-#   make test    set up, then run the test suite (serial, then the MPI tests under mpirun -n 2)
+#   make test    set up, then ruff and the test suite (serial, then the MPI tests under mpirun -n 2)
 SHELL := /bin/bash
 PY := .venv/bin/python
 DEBS := python3-dolfinx-real python3-scipy python3-matplotlib python3-meshio python3-pytest \
         python3-tqdm python3-venv python3-pip python3-setuptools
 MPIRUN := mpirun --allow-run-as-root --oversubscribe -n 2
 
-.PHONY: setup test paper bench clean
+.PHONY: setup lint test paper bench clean
 
 # Idempotent: installs Debian's packages only when something is missing, then the venv.
 setup: .venv/.stamp
@@ -21,10 +21,14 @@ setup: .venv/.stamp
 	fi
 	test -x $(PY) || /usr/bin/python3 -m venv --system-site-packages .venv
 	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
+	$(PY) -m pip install -q "ruff>=0.5"
 	$(PY) -c "import dolfinx, gelswell; print('gelswell', gelswell.__version__, 'with dolfinx', dolfinx.__version__)"
 	touch $@
 
-test: setup
+lint: setup
+	.venv/bin/ruff check src tests benchmarks demos
+
+test: lint
 	$(PY) -m pytest -q tests
 	$(MPIRUN) $(PY) -m pytest -q -m mpi -p no:cacheprovider tests
 

@@ -1,6 +1,6 @@
 """Shared helpers of the test suite.
 
-The reference formulas here are typed from /work/shared/MODEL.md (sections 3-6) on purpose,
+The reference formulas here are typed from docs/model.md (sections 3-6) on purpose,
 independently of ``gelswell.model.constitutive``: the tests compare the library against them.
 """
 from __future__ import annotations
@@ -16,24 +16,24 @@ from gelswell.model.presets import preset
 
 # ------------------------------------------------------------------ references ----
 def ref_mu_mix(J, alpha, chi0, chi1):
-    """MODEL.md section 3 (eq. 11), in kT."""
+    """docs/model.md section 3 (eq. 11), in kT."""
     return (np.log((J - 1) / J) + (1 - 1 / alpha) / J + (chi0 - chi1) / J**2
             + 4 * chi1 / J**3 - 3 * chi1 / J**4)
 
 
 def ref_W_mix(J, alpha, chi0, chi1):
-    """MODEL.md section 3: W_mix(J) = (J-1) ln((J-1)/J) - ln(J)/alpha + chi(J) (J-1)/J."""
+    """docs/model.md section 3: W_mix(J) = (J-1) ln((J-1)/J) - ln(J)/alpha + chi(J) (J-1)/J."""
     chi = chi0 + chi1 * (J - 1) / J**2
     return (J - 1) * np.log((J - 1) / J) - np.log(J) / alpha + chi * (J - 1) / J
 
 
 def ref_permeability(J, beta, delta):
-    """MODEL.md section 4: D(J)/D0 = (J - 1 + delta) J^(beta - 1)."""
+    """docs/model.md section 4: D(J)/D0 = (J - 1 + delta) J^(beta - 1)."""
     return (J - 1 + delta) * J ** (beta - 1)
 
 
 def ref_membrane_pressure(lam, law, g_m, h_over_a):
-    """MODEL.md section 5, in kT/Omega."""
+    """docs/model.md section 5, in kT/Omega."""
     if law == "none":
         return 0.0
     if law == "paper":        # eq. 21 of the paper
@@ -44,7 +44,7 @@ def ref_membrane_pressure(lam, law, g_m, h_over_a):
 
 
 def ref_equilibrium_residual(lam, n, alpha, chi0, chi1, law, g_m, h_over_a):
-    """MODEL.md section 6: mu_mix(lam^3) + n (lam^2 - 1)/lam^3 + P_m(lam)."""
+    """docs/model.md section 6: mu_mix(lam^3) + n (lam^2 - 1)/lam^3 + P_m(lam)."""
     return (ref_mu_mix(lam**3, alpha, chi0, chi1) + n * (lam**2 - 1) / lam**3
             + ref_membrane_pressure(lam, law, g_m, h_over_a))
 
@@ -56,7 +56,7 @@ def central_diff(f, x, h):
 
 @pytest.fixture(scope="session")
 def ref():
-    """The reference formulas of MODEL.md, typed independently of the library."""
+    """The reference formulas of docs/model.md, typed independently of the library."""
     return SimpleNamespace(mu_mix=ref_mu_mix, W_mix=ref_W_mix, permeability=ref_permeability,
                            membrane_pressure=ref_membrane_pressure,
                            equilibrium_residual=ref_equilibrium_residual,

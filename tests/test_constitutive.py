@@ -1,4 +1,4 @@
-"""The constitutive law (MODEL.md sections 3-5) against derivatives and formulas typed here."""
+"""The constitutive law (docs/model.md sections 3-5) against derivatives and formulas typed here."""
 from __future__ import annotations
 
 import numpy as np
@@ -103,7 +103,7 @@ def test_W_hat_matches_model_formula(coeffs, ref):
 
 
 def _typed_radial_nominal(lr, lt, mu, c, ref):
-    """MODEL.md section 3: s_r = n (lr - 1/lr) - p lt^2, s_t = n (lt - 1/lt) - p lr lt."""
+    """docs/model.md section 3: s_r = n (lr - 1/lr) - p lt^2, s_t = n (lt - 1/lt) - p lr lt."""
     J = lr * lt**2
     p = mu - ref.mu_mix(J, c.alpha, c.chi0, c.chi1)
     return c.n * (lr - 1 / lr) - p * lt**2, c.n * (lt - 1 / lt) - p * lr * lt
@@ -126,7 +126,7 @@ def test_true_and_effective_stress_on_diagonal_F(lr, lt, mu, coeffs, ref):
     c = coeffs
     F = np.diag([lr, lt, lt])
     J = lr * lt**2
-    # MODEL.md section 3: sigma'_i = n (lambda_i^2 - 1)/J ; sigma_i = sigma'_i - p
+    # docs/model.md section 3: sigma'_i = n (lambda_i^2 - 1)/J ; sigma_i = sigma'_i - p
     eff = [c.n * (lr**2 - 1) / J, c.n * (lt**2 - 1) / J, c.n * (lt**2 - 1) / J]
     p = mu - ref.mu_mix(J, c.alpha, c.chi0, c.chi1)
     np.testing.assert_allclose(cl.effective_stress(F, c), np.diag(eff), rtol=1e-12, atol=1e-18)
@@ -154,7 +154,7 @@ def test_mobility_on_diagonal_F(lr, lt, coeffs, ref):
     F = np.diag([lr, lt, lt])
     J = lr * lt**2
     D = ref.permeability(J, c.beta, c.delta)
-    # MODEL.md section 4: m = (D/D0) (J - 1) lambda_t^4 / J^2 ; tensor (D/D0)(J - 1) C^-1
+    # docs/model.md section 4: m = (D/D0) (J - 1) lambda_t^4 / J^2 ; tensor (D/D0)(J - 1) C^-1
     m_r = D * (J - 1) * lt**4 / J**2
     M_expected = np.diag([D * (J - 1) / lr**2, D * (J - 1) / lt**2, D * (J - 1) / lt**2])
     np.testing.assert_allclose(cl.mobility(F, c), M_expected, rtol=1e-12, atol=1e-18)
@@ -165,7 +165,7 @@ def test_mobility_on_diagonal_F(lr, lt, coeffs, ref):
 
 @pytest.mark.parametrize("state", sorted(F_STATES))
 def test_mobility_is_pull_back_of_isotropic_darcy(state, coeffs, ref):
-    """MODEL.md section 4, tensor form: M = (D/D0)(J - 1) C^-1 with C = F^T F.  Pushed forward,
+    """docs/model.md section 4, tensor form: M = (D/D0)(J - 1) C^-1 with C = F^T F.  Pushed forward,
     F M F^T / J is the isotropic current-configuration mobility (D/D0)(J - 1)/J I."""
     c = coeffs
     F = F_STATES[state]
@@ -185,7 +185,7 @@ def test_permeability_unshifted_is_eq15(coeffs):
 
 
 def test_initial_state_is_stress_free(ref):
-    """The uniform state J0 with mu0 of MODEL.md section 4 carries no stress."""
+    """The uniform state J0 with mu0 of docs/model.md section 4 carries no stress."""
     p = preset("free")
     c = cl.Coefficients.from_parameters(p)
     J0 = p.material.J0

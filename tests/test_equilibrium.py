@@ -1,4 +1,5 @@
-"""The final homogeneous state (MODEL.md section 6) against an independent root and the paper."""
+"""The final homogeneous state (docs/model.md section 6) against an independent root and
+the paper."""
 from __future__ import annotations
 
 import numpy as np
@@ -31,7 +32,7 @@ CASES = _all_cases()
 
 
 def _typed_residual(lam, params, ref):
-    """MODEL.md section 6 from the SI parameters, without the library's Coefficients."""
+    """docs/model.md section 6 from the SI parameters, without the library's Coefficients."""
     m = params.material
     kT = K_B * m.T
     n = m.N * m.Omega
@@ -111,7 +112,7 @@ def test_soft_membrane_tends_to_free_swelling(law):
 
 
 def test_paper_values():
-    """MODEL.md section 9 (the paper's reported values)."""
+    """docs/model.md section 9 (the paper's reported values)."""
     free = equilibrium.solve(preset("free"))
     m114 = equilibrium.solve(preset("membrane-1.14MPa"))
     m224 = equilibrium.solve(preset("membrane-2.24MPa"))
@@ -146,7 +147,7 @@ def test_thin_shell_larger_over_a_range_of_moduli():
 
 @pytest.mark.parametrize("name", PRESETS)
 def test_time_units(name):
-    """MODEL.md section 7: a^2/D0 (physical) and a^2/D(J_inf) (paper)."""
+    """docs/model.md section 7: a^2/D0 (physical) and a^2/D(J_inf) (paper)."""
     params = preset(name)
     a, D0, beta = params.geometry.a, params.material.D0, params.material.beta
     J = equilibrium.solve(params).J

@@ -1,11 +1,11 @@
 """The reduced J-form finite-volume solver (gelswell.reduced.fd) against independent references.
 
-* the exact equilibrium root (late-time limit, MODEL.md section 6);
+* the exact equilibrium root (late-time limit, docs/model.md section 6);
 * the water balance (absorbed volume from the hoop stretch vs. time integral of the
   surface flux);
 * the measured orders of convergence in time (Crank-Nicolson with start-up: 2) and space
   (cell-centred finite volumes: 2);
-* mechanical equilibrium in the nominal-stress form of MODEL.md section 3, which the solver
+* mechanical equilibrium in the nominal-stress form of docs/model.md section 3, which the solver
   does not use (it uses the true-stress form);
 * the Jacobian against a finite-difference one; the early-time t^0.5 law of the paper.
 
@@ -117,7 +117,7 @@ def test_space_order_cell_centred_finite_volumes():
 
 
 def test_nominal_stress_equilibrium_holds_to_second_order():
-    """d(rho^2 s_r)/drho = 2 rho s_t (MODEL.md section 3 nominal stresses, not used by fd)."""
+    """d(rho^2 s_r)/drho = 2 rho s_t (docs/model.md section 3 nominal stresses, not used by fd)."""
     params = preset("membrane-2.24MPa")
     c = cl.Coefficients.from_parameters(params)
     rel = []
@@ -180,7 +180,7 @@ def test_jacobian_matches_finite_differences():
 
 
 def test_early_swelling_grows_like_sqrt_time():
-    """Paper section 3 / MODEL.md section 9: lambda - 1 ~ t^0.5 at early times."""
+    """Paper section 3 / docs/model.md section 9: lambda - 1 ~ t^0.5 at early times."""
     params = preset("membrane-2.24MPa")
     res = fd.solve(params, 1e-2, seconds_per_tau=1.0, n_points=100, n_steps=80)
     lam0 = params.material.J0 ** (1 / 3)

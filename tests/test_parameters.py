@@ -232,7 +232,7 @@ def test_preset_names():
 
 
 def test_paper_values_in_presets():
-    """MODEL.md section 2."""
+    """docs/model.md section 2."""
     p = preset("free")
     m = p.material
     assert (m.T, m.Omega, m.alpha, m.chi0, m.chi1, m.beta, m.D0, m.J0, m.delta) == (

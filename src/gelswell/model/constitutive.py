@@ -1,4 +1,4 @@
-"""The constitutive law of the gel, written once (MODEL.md sections 3-5).
+"""The constitutive law of the gel, written once (docs/model.md sections 3-5).
 
 Dimensionless throughout: stresses and energy densities in units of ``kT/Omega``, the
 chemical potential in units of ``kT``.  Every function works on NumPy values and on UFL
@@ -208,7 +208,7 @@ def mobility(F, c: Coefficients):
 
 # ------------------------------------------------------ radial formulas ----
 def radial_nominal_stresses(lam_r, lam_t, mu, c: Coefficients):
-    """(s_r, s_t) for F = diag(lam_r, lam_t, lam_t) (MODEL.md section 3)."""
+    """(s_r, s_t) for F = diag(lam_r, lam_t, lam_t) (docs/model.md section 3)."""
     J = lam_r * lam_t**2
     p = pore_pressure(J, mu, c)
     s_r = c.n * (lam_r - 1 / lam_r) - p * lam_t**2

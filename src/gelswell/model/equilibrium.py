@@ -1,4 +1,4 @@
-"""The final homogeneous state (MODEL.md section 6), to machine precision.
+"""The final homogeneous state (docs/model.md section 6), to machine precision.
 
 At equilibrium ``lambda_r = lambda_t = lambda``, ``J = lambda^3`` and ``mu = 0``:
 

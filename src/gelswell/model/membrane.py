@@ -13,7 +13,7 @@ if TYPE_CHECKING:
 
 
 def pressure(lam, c: Coefficients):
-    """True pressure P_m(lambda) that the membrane exerts on the gel (MODEL.md section 5).
+    """True pressure P_m(lambda) that the membrane exerts on the gel (docs/model.md section 5).
 
     ``paper`` (eq. 21): 2 G_m (h/a) (lambda^2 - lambda^-4);
     ``thin-shell``: 2 G_m (h/a) (lambda^-1 - lambda^-7); ``none``: 0.

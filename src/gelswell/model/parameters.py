@@ -2,7 +2,7 @@
 
 Four sections, each a frozen dataclass: :class:`Material`, :class:`Geometry`,
 :class:`Membrane`, :class:`Numerics`, gathered in :class:`Parameters`.  Keys are
-``section.name`` with the names of MODEL.md section 2 (``material.chi0``,
+``section.name`` with the names of docs/model.md section 2 (``material.chi0``,
 ``membrane.G_m``, ...), the same in TOML tables and in ``--set KEY=VALUE``.
 
 Every value that could make a run meaningless is rejected with one sentence naming the
@@ -42,7 +42,7 @@ def _finite(key: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class Material:
-    """The gel (MODEL.md section 2).  SI units."""
+    """The gel (docs/model.md section 2).  SI units."""
 
     T: float = 298.0            # temperature, K
     Omega: float = 2.99e-29     # volume of a water molecule, m^3
@@ -96,7 +96,7 @@ class Geometry:
 
 @dataclass(frozen=True)
 class Membrane:
-    """The semi-permeable membrane; ``law = "none"`` is free swelling (MODEL.md section 5)."""
+    """The semi-permeable membrane; ``law = "none"`` is free swelling (docs/model.md section 5)."""
 
     law: str = "none"           # "none" (free), "paper" (eq. 21) or "thin-shell"
     G_m: float = 2.24e6         # membrane shear modulus, Pa
@@ -180,7 +180,7 @@ class Parameters:
                 f"membrane.h = {self.membrane.h!r} is not allowed: the membrane must be thinner "
                 f"than the dry radius geometry.a = {self.geometry.a!r}.")
 
-    # ---- dimensionless groups (MODEL.md section 2) ----
+    # ---- dimensionless groups (docs/model.md section 2) ----
     @property
     def n(self) -> float:
         """N Omega: the network modulus in units of kT/Omega."""

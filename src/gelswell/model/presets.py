@@ -11,7 +11,7 @@ from typing import Any, Mapping
 from ..errors import ParameterError
 from .parameters import Parameters, apply_values, read_toml
 
-# ---- presets (MODEL.md section 2; Fig. 8 constant-chi variant) ----
+# ---- presets (docs/model.md section 2; Fig. 8 constant-chi variant) ----
 _CONSTANT_CHI = {"material.chi1": 0.0, "material.alpha": 220.0}
 _PRESETS: dict[str, dict[str, Any]] = {
     "free": {"membrane.law": "none"},

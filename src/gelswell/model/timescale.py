@@ -10,7 +10,7 @@ from .parameters import Parameters
 
 
 def time_unit_s(params: Parameters, time_scale: str | None = None) -> float:
-    """Seconds per unit of tau = D0 t / a^2 under the chosen time scale (MODEL.md section 7).
+    """Seconds per unit of tau = D0 t / a^2 under the chosen time scale (docs/model.md section 7).
 
     ``paper``: a^2 / D(J_inf) (the paper's case-dependent unit); ``physical``: a^2 / D0.
     """

@@ -3,7 +3,7 @@
 An independent check of the FEM solver: same ``Parameters`` in, same
 :class:`~gelswell.results.SwellingResult` out (``solver="fd"``).
 
-Formulation (MODEL.md sections 3-4, paper sections 2.4-2.8)
+Formulation (docs/model.md sections 3-4, paper sections 2.4-2.8)
 -----------------------------------------------------------
 The only field is the swelling ratio ``J(rho, tau)`` on the dry radius ``rho`` in [0, 1].
 
@@ -13,7 +13,7 @@ The only field is the swelling ratio ``J(rho, tau)`` on the dry radius ``rho`` i
   ``d sigma_r/dr + 2 (sigma_r - sigma_t)/r = 0``.  The pore pressure cancels from
   ``sigma_r - sigma_t = n (lambda_r^2 - lambda_t^2)/J``, so in the reference coordinate
   ``d sigma_r / d rho = -2 n (lambda_r^2 - lambda_t^2) / (lambda_t^3 rho)``.  With
-  ``mu = g - sigma_r``, ``g(J, lambda_t) = mu_mix(J) + n (lambda_r^2 - 1)/J`` (MODEL.md
+  ``mu = g - sigma_r``, ``g(J, lambda_t) = mu_mix(J) + n (lambda_r^2 - 1)/J`` (docs/model.md
   section 3: ``p = mu - mu_mix``, ``sigma_r = sigma'_r - p``) this gives eq. 17 as
 
       d mu / d rho = d g / d rho + 2 n (lambda_r^2 - lambda_t^2) / (lambda_t^3 rho),
@@ -133,7 +133,8 @@ class ReducedProblem:
 
     # ------------------------------------------------------------ state ----
     def initial_state(self) -> np.ndarray:
-        """Uniform J0, stress-free: lambda_t^3 = J0 everywhere, J_s = J0 (MODEL.md section 4)."""
+        """Uniform J0, stress-free: lambda_t^3 = J0 everywhere, J_s = J0 (docs/model.md
+        section 4)."""
         x = np.full(self.size, self.J0)
         return x
 
@@ -223,7 +224,7 @@ class ReducedProblem:
         mu = np.concatenate([-np.cumsum(steps[::-1])[::-1], [0.0]])
         Jp = np.concatenate([J, [Js]])
         mix = cl.mu_mix(Jp, c)
-        p = mu - mix                                         # pore pressure, MODEL.md section 3
+        p = mu - mix                                  # pore pressure, docs/model.md section 3
         s_eff_r = n * (lr**2 - 1) / Jp                       # sigma'_i = n (l_i^2 - 1)/J
         s_eff_t = n * (lt**2 - 1) / Jp
         out = {

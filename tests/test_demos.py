@@ -1,0 +1,73 @@
+"""The demos run as a user runs them (a fresh process each), and say what they should."""
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+DEMOS = ROOT / "demos"
+
+
+def run(args, cwd, mpi: int = 0, timeout: float = 600):
+    cmd = [sys.executable, *map(str, args)]
+    if mpi:
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-n", str(mpi), *cmd]
+    env = dict(os.environ)
+    for k in list(env):   # a demo started by a test under mpirun is a fresh MPI job
+        if k.startswith(("OMPI_", "PMIX_", "PMI_")):
+            env.pop(k)
+    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=timeout)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout
+
+
+def _numbers(text: str, label: str) -> tuple[float, float]:
+    m = re.search(label + r" [^\d-]*(-?[\d.]+)[^\d(]*\(equilibrium (-?[\d.]+)", text)
+    assert m, text
+    return float(m.group(1)), float(m.group(2))
+
+
+def test_coated_bead_serial_and_mpi(tmp_path):
+    serial = run([DEMOS / "coated_bead.py", tmp_path / "s"], tmp_path)
+    lam, lam_eq = _numbers(serial, "final stretch at 20 h")
+    assert 1.0 < lam < lam_eq < 1.56306            # stiffer than 2.24 MPa: swells less
+    assert lam == pytest.approx(lam_eq, rel=2e-2)
+    sig, sig_eq = _numbers(serial, "surface stress at 20 h")
+    assert sig_eq < -1.27 and sig == pytest.approx(sig_eq, rel=5e-2)   # compressive, > 2.24 MPa's
+    parallel = run([DEMOS / "coated_bead.py", tmp_path / "p"], tmp_path, mpi=2)
+    assert parallel.splitlines()[:2] == serial.splitlines()[:2]
+    a = json.loads((tmp_path / "s" / "summary.json").read_text())
+    b = json.loads((tmp_path / "p" / "summary.json").read_text())
+    assert b["stats"]["mpi_size"] == 2
+    assert b["final_stretch"] == pytest.approx(a["final_stretch"], rel=1e-8)
+
+
+def test_fig6_kinetics(tmp_path):
+    text = run([DEMOS / "fig6_kinetics.py", tmp_path], tmp_path)
+    assert (tmp_path / "fig6.png").stat().st_size > 5000
+    stretches = re.findall(r"stretch at 20 h ([\d.]+), equilibrium ([\d.]+)", text)
+    assert len(stretches) == 3
+    for lam, root in stretches:
+        assert float(lam) == pytest.approx(float(root), rel=1e-2)
+
+
+def test_synthetic_data_are_reproducible(tmp_path):
+    run([DEMOS / "data" / "make_synthetic.py", tmp_path], tmp_path)
+    for f in ("free.csv", "membrane-1.14MPa.csv", "membrane-2.24MPa.csv"):
+        assert (tmp_path / f).read_text() == (DEMOS / "data" / f).read_text(), f
+
+
+def test_fit_paper_beads_recovers_the_truth(tmp_path):
+    run([DEMOS / "fit_paper_beads.py", tmp_path / "fit"], tmp_path)
+    fit = json.loads((tmp_path / "fit" / "fit.json").read_text())
+    truth = {"material.chi0": 0.49, "material.chi1": 0.04, "material.D0": 5.76e-11}
+    for key, t in truth.items():
+        v, se = fit["parameters"][key]["value"], fit["parameters"][key]["stderr"]
+        assert abs(v - t) < 4 * se, (key, v, se, t)
