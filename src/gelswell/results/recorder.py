@@ -1,0 +1,67 @@
+"""RunRecorder: what a transient solver accumulates during a run, turned into a
+:class:`~gelswell.results.result.SwellingResult`."""
+from __future__ import annotations
+
+import numpy as np
+
+from gelswell.model import constitutive as cl
+from gelswell.results.result import SwellingResult
+
+
+class RunRecorder:
+    """What a transient solver accumulates during a run, and the :class:`SwellingResult` built
+    from it; shared by every solver so that their outputs are computed the same way.
+
+    ``record`` takes the surface state of one time level (stretch, surface J, water uptake,
+    flux integral) and derives the surface stress (from the shape's membrane law), the mean
+    swelling ratio J0 + uptake and the surface decomposition of mu
+    (mu = 0 at the surface, so the pore pressure is -mu_mix); ``snapshot`` stores profiles.
+    """
+
+    def __init__(self, params, solver: str, seconds_per_tau: float, equilibrium_stretch: float,
+                 shape):
+        self.shape = shape
+        self.J0 = params.material.J0
+        self.c = cl.Coefficients.from_parameters(params)
+        self.params = params
+        self.solver = solver
+        self.seconds_per_tau = seconds_per_tau
+        self.equilibrium_stretch = equilibrium_stretch
+        self.unit = params.material.stress_unit
+        self.hist = {k: [] for k in ("tau", "stretch", "stress", "uptake", "flux", "osm", "pore")}
+        self.prof_tau: list[float] = []
+        self.prof_data: list[dict] = []
+
+    def record(self, tau: float, stretch: float, J_surface: float, uptake: float,
+               flux_integral: float) -> None:
+        c, h = self.c, self.hist
+        mix = float(cl.mu_mix(J_surface, c))
+        h["tau"].append(tau)
+        h["stretch"].append(stretch)
+        h["stress"].append(float(self.shape.surface_stress(stretch, c)) * self.unit + 0.0)
+        h["uptake"].append(uptake)
+        h["flux"].append(flux_integral)
+        h["osm"].append(mix / c.n)
+        h["pore"].append(-mix / c.n)  # mu = 0 at the surface: p = -mu_mix
+
+    def snapshot(self, tau: float, profiles: dict) -> None:
+        self.prof_tau.append(tau)
+        self.prof_data.append(profiles)
+
+    def result(self, coord, complete: bool, message: str, stats: dict) -> SwellingResult:
+        h = self.hist
+        tau = np.array(h["tau"])
+        pt = np.array(self.prof_tau)
+        data = self.prof_data
+        profiles = {k: np.array([d[k] for d in data]) for k in (data[0] if data else {})}
+        series = {"stretch": h["stretch"], "surface_stress_Pa": h["stress"],
+                  "water_uptake": h["uptake"], "flux_integral": h["flux"],
+                  "surface_osmotic_normalised": h["osm"], "surface_pore_normalised": h["pore"],
+                  "mean_swelling_ratio": self.J0 + np.array(h["uptake"])}
+        return SwellingResult(
+            tau=tau, time_s=tau * self.seconds_per_tau, series=series, coord=coord,
+            coord_name=self.shape.coord_name, profile_tau=pt,
+            profile_time_s=pt * self.seconds_per_tau,
+            profiles=profiles, solver=self.solver, time_scale=self.params.numerics.time_scale,
+            seconds_per_tau=self.seconds_per_tau, equilibrium_stretch=self.equilibrium_stretch,
+            parameters=self.params.to_dict(), complete=complete, message=message, stats=stats)
