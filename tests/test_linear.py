@@ -1,5 +1,5 @@
-"""Tanaka-Fillmore linear model (gelswell.reduced.tanaka_fillmore): series, eigen-expansion, numerical solver,
-fit and CLI.
+"""Tanaka-Fillmore linear model (gelswell.reduced.tanaka_fillmore): series, eigen-expansion,
+numerical solver; its fit (gelswell.studies.tf_fit) and CLI (gelswell.cli.linear).
 
 References are independent of the code under test where possible: the free series is
 summed directly here (many terms), the eigenvalue equation is solved here by a sign scan,
@@ -16,9 +16,12 @@ from scipy.optimize import brentq
 from scipy.special import spherical_jn
 
 from gelswell.cli import build_parser, main
+from gelswell.cli import linear as linear_cli
 from gelswell.errors import ParameterError
 from gelswell.reduced import tanaka_fillmore as L
+from gelswell.reduced.tanaka_fillmore import series as S
 from gelswell.results import SwellingResult, read_history_csv
+from gelswell.studies.tf_fit import fit_tf
 
 
 def direct_series(tau, n_terms=200_000):
@@ -39,14 +42,14 @@ def test_series_short_and_long_time_forms_agree_and_match_direct_sum():
     tau = np.linspace(0.002, 0.3, 150)
     x = math.pi**2 * tau
     np.testing.assert_allclose(L.free_series_fraction(x), direct_series(tau), rtol=0, atol=2e-15)
-    old = L.SHORT_TIME_TAU
+    old = S.SHORT_TIME_TAU
     try:
-        L.SHORT_TIME_TAU = 10.0
+        S.SHORT_TIME_TAU = 10.0
         short = L.free_series_fraction(x)
-        L.SHORT_TIME_TAU = 0.0
+        S.SHORT_TIME_TAU = 0.0
         long_ = L.free_series_fraction(x)
     finally:
-        L.SHORT_TIME_TAU = old
+        S.SHORT_TIME_TAU = old
     assert np.max(np.abs(short - long_)) < 1e-14
     assert L.free_series_fraction(np.array([0.0]))[0] == 1.0
     # short-time limit: 1 - fraction ~ 6 sqrt(tau/pi) - 3 tau (Crank eq. 6.20, ierfc terms nil)
@@ -196,7 +199,7 @@ def _check_seeds(p, constrained, seeds):
     for seed in seeds:
         rng = np.random.default_rng(seed)
         obs = clean * (1 + 0.01 * rng.standard_normal(clean.size))
-        f = L.fit_tf(T_DATA, obs, p.initial_radius, p.final_radius, constrained=constrained)
+        f = fit_tf(T_DATA, obs, p.initial_radius, p.final_radius, constrained=constrained)
         assert f.success
         # within 3 reported standard errors, every seed
         assert abs(f.D - p.D) < 3 * f.D_stderr, (seed, f.D, f.D_stderr)
@@ -228,12 +231,12 @@ def test_fit_constrained_recovers_D_and_membrane_within_their_standard_errors():
 def test_fit_of_noise_free_history_is_exact_and_default_radii():
     p = L.TFParameters(2e-3, 3.12e-3, 4.5e-10, membrane_ratio=2.0)
     lam = synthetic(p)
-    f = L.fit_tf(T_DATA, lam, 2e-3, 3.12e-3, constrained=True)
+    f = fit_tf(T_DATA, lam, 2e-3, 3.12e-3, constrained=True)
     assert f.D == pytest.approx(p.D, rel=1e-4)
     assert f.membrane_ratio == pytest.approx(2.0, rel=1e-4)
     assert f.residual_norm < 1e-5
     # no radii: initial 1 (stretch units), final the last stretch; D in a0^2/s
-    g = L.fit_tf(T_DATA, lam, constrained=True)
+    g = fit_tf(T_DATA, lam, constrained=True)
     assert g.initial_radius == 1.0 and g.final_radius == lam[-1]
     assert g.D * 2e-3**2 == pytest.approx(p.D, rel=1e-3)
     # the fitted history is a SwellingResult at the data times
@@ -247,7 +250,7 @@ def test_fit_rejects_bad_series():
     for tt, ll in [(t[::-1], lam), (t - 15, lam), (t, lam[::-1]), (t[:2], lam[:2]),
                    (t, np.array([1.0, np.nan, 1.2, 1.25]))]:
         with pytest.raises(ParameterError):
-            L.fit_tf(tt, ll)
+            fit_tf(tt, ll)
 
 
 # ------------------------------------------------------------------------ CLI ----
@@ -256,7 +259,7 @@ def test_linear_command_is_registered():
     parser = build_parser()
     args = parser.parse_args(["linear", "--initial-radius", "1e-3", "--final-radius", "2e-3",
                               "--D", "1e-9"])
-    assert args.func is L.cmd_linear
+    assert args.func is linear_cli.cmd_linear
 
 
 def test_cli_simulate_then_fit_round_trip(tmp_path, capsys):
