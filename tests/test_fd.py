@@ -190,6 +190,12 @@ def test_early_swelling_grows_like_sqrt_time():
     assert 0.4 < slope < 0.6
 
 
+#: the profiles of a sphere (0.2.0's profiles.npz)
+SPHERE_PROFILES = {"stretch_t", "stretch_r", "J", "fluid_fraction", "mu_normalised",
+                   "sigma_eff_r_Pa", "sigma_eff_t_Pa", "pore_pressure_Pa", "osmotic_normalised",
+                   "sigma_r_Pa", "sigma_t_Pa"}
+
+
 def test_result_contract_api_dispatch_and_files(tmp_path):
     params = preset("membrane-1.14MPa")
     res = gelswell.simulate(params, solver="fd", hours=2.0, out_dir=tmp_path, n_points=30,
@@ -199,7 +205,7 @@ def test_result_contract_api_dispatch_and_files(tmp_path):
     assert res.seconds_per_tau == spt
     assert res.time_s[-1] == pytest.approx(2 * 3600.0)
     assert np.allclose(res.time_s, res.tau * spt)
-    assert set(res.profiles) == set(PROFILE_FIELDS)
+    assert set(res.profiles) == SPHERE_PROFILES
     n_prof = len(res.profile_tau)
     assert params.numerics.n_profiles <= n_prof <= params.numerics.n_profiles + 1
     for k, v in res.profiles.items():

@@ -129,11 +129,16 @@ def set_bc(b: PETSc.Vec, bcs, x0=None, alpha: float = 1.0) -> None:
 
 
 # ------------------------------------------------------------- expressions ----
-def quadrature_points(cell_type_name: str, degree: int) -> np.ndarray:
-    """Reference points of the default quadrature of ``degree`` on a cell ("interval", ...)."""
+def quadrature(cell_type_name: str, degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """(points, weights) of the default quadrature of ``degree`` on a reference cell
+    ("interval", "triangle", ...)."""
     import basix
-    pts, _ = basix.make_quadrature(getattr(basix.CellType, cell_type_name), degree)
-    return pts
+    return basix.make_quadrature(getattr(basix.CellType, cell_type_name), degree)
+
+
+def quadrature_points(cell_type_name: str, degree: int) -> np.ndarray:
+    """Reference points of the default quadrature of ``degree`` on a cell."""
+    return quadrature(cell_type_name, degree)[0]
 
 
 def eval_expression(expr, msh, cells: np.ndarray) -> np.ndarray:

@@ -22,7 +22,7 @@ from dolfinx import fem
 from petsc4py import PETSc
 
 from gelswell.fem import compat
-from gelswell.geometry.radial import Sphere, shape_of
+from gelswell.geometry.radial import RadialShape, shape_of
 from gelswell.model import constitutive as cl
 from gelswell.model.parameters import Parameters
 
@@ -52,7 +52,7 @@ def graded_mesh(comm, n_cells: int, grading: float):
 class MixedProblem:
     """The mesh, forms, functions and boundary conditions of one run."""
 
-    geom: Sphere
+    geom: RadialShape
     W: fem.FunctionSpace
     w: fem.Function          # unknown at the new time level
     w_n: fem.Function        # previous time level
@@ -123,13 +123,13 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
 
 
 def boundary_conditions(prob: MixedProblem, tags, fdim: int) -> None:
-    """u = 0 on the symmetry boundary, mu = mu_b on the bath (mu_b stays 0, the bath; it
-    differs from 0 only inside the Newton continuation of a step that starts from a state
-    with another surface value: the jump at t = 0+)."""
+    """u = 0 on the fixed boundary (symmetry or substrate), mu = mu_b on the bath (mu_b
+    stays 0, the bath; it differs from 0 only inside the Newton continuation of a step that
+    starts from a state with another surface value: the jump at t = 0+)."""
     W = prob.W
     prob.mu_b = fem.Constant(prob.msh, PETSc.ScalarType(0.0))
     prob.bath_mu_dofs = compat.sub_dofs(W, 1, fdim, tags.find(prob.tag["bath"]))
-    fixed = compat.sub_dofs(W, 0, fdim, tags.find(prob.tag["symmetry"]))
+    fixed = compat.sub_dofs(W, 0, fdim, tags.find(prob.tag[prob.geom.fixed]))
     prob.bcs = [compat.zero_bc(W, 0, fixed),
                 compat.constant_bc(W, 1, prob.bath_mu_dofs, prob.mu_b)]
 

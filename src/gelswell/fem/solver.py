@@ -70,8 +70,10 @@ class FemRun:
     # ---- what is recorded ----
     def record(self, tau: float) -> None:
         u_s, J_s = self.post.surface()
-        lam = self.prob.geom.face_stretch(u_s)
-        self.run.record(tau, lam, J_s, lam**3 - self.prob.J0, self.flux_consistent)
+        geom = self.prob.geom
+        lam = geom.face_stretch(u_s)
+        self.run.record(tau, lam, J_s, geom.volume_ratio(lam) - self.prob.J0,
+                        self.flux_consistent)
 
     def snapshot(self, tau: float) -> None:
         data = self.post.profiles()

@@ -1,11 +1,18 @@
-"""The final homogeneous state (docs/model.md section 6), to machine precision.
+"""The final homogeneous state (docs/model.md sections 6 and 11), to machine precision.
 
-At equilibrium ``lambda_r = lambda_t = lambda``, ``J = lambda^3`` and ``mu = 0``:
+At equilibrium the gel is homogeneous and ``mu = 0``.  With ``lambda`` the outward stretch of
+the bath face and ``l0 = J0^(1/3)`` the prepared stretch of the directions a shape holds:
 
-    mu_mix(lambda^3) + n (lambda^2 - 1)/lambda^3 + P_m(lambda) = 0
+* sphere: ``J = lambda^3``, ``mu_mix(J) + n (lambda^2 - 1)/J + P_m(lambda) = 0``;
+* cylinder (plane strain at l0): ``J = l0 lambda^2``, the same with the cylinder's membrane
+  pressure;
+* slab (bonded at l0 in plane, lambda its thickness stretch): ``J = l0^2 lambda``,
+  ``mu_mix(J) + n (lambda^2 - 1)/J = 0``; the substrate holds the in-plane stress
+  ``n (l0^2 - lambda^2)/J``.
 
 The root is bracketed by a log-spaced scan (first sign change above ``J = 1``), found by
-Brent's method and polished by Newton's method with the exact derivative.
+Brent's method and polished by Newton's method (the exact derivative for the sphere, a
+complex-step derivative for the other shapes).
 """
 from __future__ import annotations
 
@@ -19,11 +26,13 @@ from . import constitutive as cl
 from . import membrane
 from .parameters import Parameters
 
+SHAPES = ("sphere", "cylinder", "slab")
+
 
 @dataclass(frozen=True)
 class EquilibriumState:
-    stretch: float                 # lambda = r/R at the surface (and everywhere)
-    J: float                       # swelling ratio lambda^3
+    stretch: float                 # outward stretch of the bath face (r/R; h/H for the slab)
+    J: float                       # swelling ratio
     fluid_fraction: float          # 1 - 1/J
     polymer_fraction: float        # 1/J
     surface_stress_Pa: float       # total true radial stress at the surface, -P_m (compressive < 0)
@@ -34,38 +43,73 @@ class EquilibriumState:
     D_inf_m2_s: float              # D0 (J-1)/J J^beta (eq. 15, unshifted, as the paper quotes)
     residual: float                # of the scalar equation, in kT
     chi: float                     # chi(J_inf)
+    shape: str = "sphere"
+    # true stress in the directions a shape holds at the prepared stretch l0 (slab: in plane,
+    # held by the substrate; cylinder: axial); the sphere holds none: its isotropic stress
+    held_stress_Pa: float = 0.0
 
     def as_dict(self) -> dict:
         return asdict(self)
 
 
-def residual(lam, c: cl.Coefficients):
-    """mu at the surface of the homogeneous state of stretch lam (in kT); zero at equilibrium."""
-    J = lam**3
-    return cl.mu_mix(J, c) + c.n * (lam**2 - 1) / lam**3 + membrane.pressure(lam, c)
+def homogeneous_J(lam, shape: str = "sphere", l0: float = 1.0):
+    """Swelling ratio of the homogeneous state whose bath face has the stretch ``lam``."""
+    if shape == "sphere":
+        return lam**3
+    if shape == "cylinder":
+        return l0 * lam**2
+    if shape == "slab":
+        return l0**2 * lam
+    raise ValueError(f"unknown shape {shape!r}")
 
 
-def residual_dlam(lam, c: cl.Coefficients):
-    return (cl.dmu_mix_dJ(lam**3, c) * 3 * lam**2 + c.n * (-lam**-2 + 3 * lam**-4)
-            + membrane.pressure_dlam(lam, c))
+def membrane_pressure(lam, c: cl.Coefficients, shape: str = "sphere", l0: float = 1.0):
+    """True pressure of the membrane on the bath face of the homogeneous state."""
+    if shape == "sphere":
+        return membrane.pressure(lam, c)
+    if shape == "cylinder":
+        return membrane.cylinder_pressure(lam, l0, c)
+    return 0.0 * lam   # slab: a flat membrane carries no normal load
 
 
-def equilibrium_stretch(c: cl.Coefficients, lam_max: float = 1e3) -> float:
+def residual(lam, c: cl.Coefficients, shape: str = "sphere", l0: float = 1.0):
+    """mu at the bath face of the homogeneous state of stretch lam (in kT); zero at
+    equilibrium."""
+    if shape == "sphere":
+        J = lam**3
+        return cl.mu_mix(J, c) + c.n * (lam**2 - 1) / lam**3 + membrane.pressure(lam, c)
+    J = homogeneous_J(lam, shape, l0)
+    return (cl.mu_mix(J, c) + c.n * (lam**2 - 1) / J
+            + membrane_pressure(lam, c, shape, l0))
+
+
+def residual_dlam(lam, c: cl.Coefficients, shape: str = "sphere", l0: float = 1.0):
+    """d residual / d lam: exact for the sphere, by complex step otherwise."""
+    if shape == "sphere":
+        return (cl.dmu_mix_dJ(lam**3, c) * 3 * lam**2 + c.n * (-lam**-2 + 3 * lam**-4)
+                + membrane.pressure_dlam(lam, c))
+    h = 1e-30
+    return float(np.imag(residual(lam + 1j * h, c, shape, l0)) / h)
+
+
+def equilibrium_stretch(c: cl.Coefficients, lam_max: float = 1e3, shape: str = "sphere",
+                        l0: float = 1.0) -> float:
     """The smallest root lambda > 1 of :func:`residual`."""
     lam_lo = (1.0 + 1e-14) ** (1.0 / 3.0)
     grid = np.concatenate([[lam_lo], np.geomspace(1.0 + 1e-9, lam_max, 4000)])
     with np.errstate(all="ignore"):
-        vals = np.asarray(residual(grid, c), dtype=float)   # vectorised scan: ~1 ms
+        vals = np.asarray(residual(grid, c, shape, l0), dtype=float)   # vectorised: ~1 ms
     sign_change = np.nonzero((vals[:-1] < 0) & (vals[1:] >= 0))[0]
     if sign_change.size == 0:
         raise EquilibriumError(
             "no equilibrium stretch between 1 and %g for these parameters" % lam_max)
     i = int(sign_change[0])
-    lam = brentq(residual, grid[i], grid[i + 1], args=(c,), xtol=1e-15, rtol=1e-15, maxiter=500)
+    lam = brentq(residual, grid[i], grid[i + 1], args=(c, shape, l0), xtol=1e-15, rtol=1e-15,
+                 maxiter=500)
     for _ in range(3):  # Newton polish: quadratic, from an already ~1e-15 accurate root
-        f = residual(lam, c)
-        lam_new = lam - f / residual_dlam(lam, c)
-        if abs(residual(lam_new, c)) < abs(f):
+        f = residual(lam, c, shape, l0)
+        lam_new = lam - f / residual_dlam(lam, c, shape, l0)
+        if abs(residual(lam_new, c, shape, l0)) < abs(f):
             lam = lam_new
     return float(lam)
 
@@ -73,11 +117,14 @@ def equilibrium_stretch(c: cl.Coefficients, lam_max: float = 1e3) -> float:
 def solve(params: Parameters) -> EquilibriumState:
     """The final homogeneous state of ``params``, SI units."""
     c = cl.Coefficients.from_parameters(params)
-    lam = equilibrium_stretch(c)
-    J = lam**3
+    shape = params.geometry.shape
+    l0 = params.material.J0 ** (1.0 / 3.0)
+    lam = equilibrium_stretch(c, shape=shape, l0=l0)
+    J = lam**3 if shape == "sphere" else float(homogeneous_J(lam, shape, l0))
     unit = params.material.stress_unit
-    P_m = float(membrane.pressure(lam, c))
+    P_m = float(membrane_pressure(lam, c, shape, l0))
     mix = float(cl.mu_mix(J, c))
+    held = lam if shape == "sphere" else l0
     return EquilibriumState(
         stretch=lam,
         J=J,
@@ -89,6 +136,8 @@ def solve(params: Parameters) -> EquilibriumState:
         osmotic_pressure_Pa=mix * unit,
         effective_stress_Pa=float(c.n * (lam**2 - 1) / J) * unit,
         D_inf_m2_s=params.material.D0 * float(cl.permeability_unshifted(J, c)),
-        residual=float(residual(lam, c)),
+        residual=float(residual(lam, c, shape, l0)),
         chi=float(cl.chi(J, c)),
+        shape=shape,
+        held_stress_Pa=float(c.n * (held**2 - 1) / J + mix) * unit + 0.0,
     )

@@ -22,6 +22,8 @@ from ..errors import ParameterError
 K_B = 1.380649e-23
 
 MEMBRANE_LAWS = ("none", "paper", "thin-shell")
+SHAPES = ("sphere", "cylinder", "slab")
+AXIAL = ("held",)
 TIME_SCALES = ("paper", "physical")
 
 
@@ -82,16 +84,23 @@ class Material:
 
 @dataclass(frozen=True)
 class Geometry:
-    """The dry sphere."""
+    """The dry gel: a sphere or a long cylinder of radius ``a``, or a layer of thickness ``a``
+    bonded to a rigid substrate (docs/model.md section 11)."""
 
-    a: float = 2.0e-3           # dry radius, m
-    shape: str = "sphere"
+    a: float = 2.0e-3           # dry radius (sphere, cylinder) or dry thickness (slab), m
+    shape: str = "sphere"       # "sphere", "cylinder" or "slab"
+    axial: str = "held"         # cylinder only: the axial stretch stays at J0^(1/3)
 
     def __post_init__(self) -> None:
         _positive("geometry.a", self.a)
-        if self.shape != "sphere":
+        if self.shape not in SHAPES:
             raise ParameterError(
-                f"geometry.shape = {self.shape!r} is not allowed: only 'sphere' is implemented.")
+                f"geometry.shape = {self.shape!r} is not allowed: choose one of "
+                + ", ".join(repr(x) for x in SHAPES) + ".")
+        if self.axial not in AXIAL:
+            raise ParameterError(
+                f"geometry.axial = {self.axial!r} is not allowed: only 'held' (plane strain "
+                "at the prepared axial stretch) is available.")
 
 
 @dataclass(frozen=True)
@@ -175,6 +184,11 @@ class Parameters:
     name: str = "custom"
 
     def __post_init__(self) -> None:
+        if self.membrane.present and self.geometry.shape == "slab":
+            raise ParameterError(
+                f"membrane.law = {self.membrane.law!r} is not allowed with geometry.shape = "
+                "'slab': a flat membrane on a bonded layer carries no normal load, so it would "
+                "change nothing; use membrane.law=none.")
         if self.membrane.present and self.membrane.h >= self.geometry.a:
             raise ParameterError(
                 f"membrane.h = {self.membrane.h!r} is not allowed: the membrane must be thinner "
@@ -215,6 +229,8 @@ class Parameters:
             for f in fields(obj):
                 if sec == "membrane" and not self.membrane.present and f.name != "law":
                     continue  # free swelling: G_m and h would be refused on loading
+                if (sec, f.name) == ("geometry", "axial") and self.geometry.shape != "cylinder":
+                    continue  # only a cylinder has an axial stretch
                 v = getattr(obj, f.name)
                 lines.append(f"{f.name} = " + (f'"{v}"' if isinstance(v, str) else repr(v)))
             lines.append("")
@@ -282,6 +298,11 @@ def apply_values(base: Parameters, values: Mapping[str, Any], *,
     for key, raw in values.items():
         sec, fname = split_key(key)
         per_section[sec][fname] = _convert(key, raw, _field_types(SECTIONS[sec])[fname])
+    geo = per_section["geometry"]
+    if "axial" in geo and geo.get("shape", base.geometry.shape) != "cylinder":
+        raise ParameterError(
+            "geometry.axial was set but geometry.shape is not 'cylinder': only a cylinder has "
+            "an axial stretch to hold or free.")
     mem = per_section["membrane"]
     law = mem.get("law", base.membrane.law)
     if law == "none" and ({"G_m", "h"} & mem.keys()):

@@ -234,7 +234,7 @@ class ReducedProblem:
             "pore_pressure_Pa": p * unit, "osmotic_normalised": mix / n,
             "sigma_r_Pa": (s_eff_r - p) * unit, "sigma_t_Pa": (s_eff_t - p) * unit,
         }
-        assert set(out) == set(PROFILE_FIELDS)
+        assert set(out) <= set(PROFILE_FIELDS)
         return out
 
     @property

@@ -31,8 +31,8 @@ from gelswell.results.io import jsonable, read_history_csv
 
 #: Radial profile names and their meaning (units).
 PROFILE_FIELDS = {
-    "stretch_t": "hoop stretch lambda_t = r/R (-)",
-    "stretch_r": "radial stretch lambda_r (-)",
+    "stretch_t": "hoop stretch lambda_t = r/R (sphere, cylinder) (-)",
+    "stretch_r": "radial stretch lambda_r (sphere, cylinder) (-)",
     "J": "swelling ratio J (-)",
     "fluid_fraction": "fluid volume fraction 1 - 1/J (-)",
     "mu_normalised": "chemical potential mu / (Omega N k T) (-)",
@@ -42,6 +42,12 @@ PROFILE_FIELDS = {
     "osmotic_normalised": "osmotic pressure Pi / (N k T) (-)",
     "sigma_r_Pa": "total radial true stress sigma_r (Pa)",
     "sigma_t_Pa": "total hoop true stress sigma_t (Pa)",
+    "stretch_z": "axial stretch (cylinder) or thickness stretch (slab) (-)",
+    "sigma_eff_z_Pa": "elastic true stress along z, axial or through the thickness (Pa)",
+    "sigma_z_Pa": "total true stress along z, axial or through the thickness (Pa)",
+    "stretch_x": "in-plane stretch of the bonded layer, held at J0^(1/3) (-)",
+    "sigma_eff_x_Pa": "elastic in-plane true stress of the bonded layer (Pa)",
+    "sigma_x_Pa": "total in-plane true stress of the bonded layer, held by the substrate (Pa)",
 }
 
 #: Time series: name -> meaning (unit).  The order is that of the ``history.csv`` columns.
