@@ -1,4 +1,5 @@
-"""gelswell.studies.fit: fitting the model to measured swelling curves (``gelswell fit``).
+"""gelswell.studies.fit and gelswell.cli.fit: fitting the model to measured swelling curves
+(``gelswell fit``).
 
 The truth is known: synthetic curves are made here from the model at the paper's
 parameters (chi0 = 0.49, chi1 = 0.04, D0 = 5.76e-11 m^2/s) with 1 % multiplicative noise
@@ -16,6 +17,7 @@ import pytest
 
 from gelswell.api import simulate
 from gelswell.cli import main
+from gelswell.cli.fit import data_arg
 from gelswell.errors import ParameterError
 from gelswell.model import equilibrium, timescale
 from gelswell.model.presets import PAPER_CASES, PRESETS, load, preset
@@ -43,7 +45,7 @@ def paper_curves(noise, seed, cases=PAPER_CASES, solver="fem", options=None):
         assert {k: truth.to_dict()[k] for k in KEYS} == TRUTH
         out.append(F.synthetic_curve(truth, TIMES_H * 3600, noise=noise, seed=1000 * seed + i,
                                      solver=solver, solver_options=options, name=name,
-                                     case=F._membrane_section(name)))
+                                     case=F.membrane_section(name)))
     return out
 
 
@@ -239,7 +241,7 @@ def test_read_curve_units_case_comments_and_references(tmp_path):
     np.testing.assert_allclose(c2.measured_ratio(a=2e-3), np.array([4.04, 4.5, 5.0]) / 4.0)
     assert c2.fitted_mask.all()
     # FILE:SPEC on the command line
-    path, spec = F._data_arg(f"{f}:membrane-1.14MPa,membrane.h=3e-4,name=b")
+    path, spec = data_arg(f"{f}:membrane-1.14MPa,membrane.h=3e-4,name=b")
     assert path == str(f) and spec["preset"] == "membrane-1.14MPa"
     assert spec["keys"] == {"membrane.h": 3e-4} and spec["name"] == "b"
 

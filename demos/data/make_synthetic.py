@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from gelswell.model.presets import PAPER_CASES, preset
-from gelswell.studies.fit import _membrane_section, synthetic_curve
+from gelswell.studies.fit import membrane_section, synthetic_curve
 
 HERE = Path(__file__).resolve().parent
 SEED = 20240601
@@ -48,7 +48,7 @@ def make(out_dir: Path = HERE, seed: int = SEED, noise: float = NOISE,
                 f"{int(case_seed)} (from SeedSequence({seed})).\n"
                 f"# the case of this curve, read by gelswell fit:\n"
                 f"# preset = {case_name}\n")
-            for k, v in _membrane_section(case_name).items():
+            for k, v in membrane_section(case_name).items():
                 fh.write(f"# {k} = {v}\n")
             fh.write("time_h,diameter_ratio\n")
             for t, y in zip(TIMES_H, curve.size):
