@@ -684,7 +684,7 @@ def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
     cchi = run_cases(out, quick=quick, progress=progress, cases=CONSTANT_CHI_CASES)
     paths, extra = [], []
     if fig7:
-        from gelswell.studies.sweep import paper_fig7
+        from gelswell.studies.fig7 import paper_fig7
         made7 = paper_fig7(out, quick=quick, progress=progress, jobs=jobs)
         paths += list(made7.get("paths", []))
         extra = list(made7.get("rows", []))
