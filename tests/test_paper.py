@@ -156,7 +156,7 @@ def test_tf_fits_follow_the_full_model(table, paper_dir):
     t_half = res.time_to_fraction(0.5, final=lam_eq)
     D_half = x_half * fit.final_radius**2 / t_half
     assert fit.D == pytest.approx(D_half, rel=0.25)
-    drawn = figures.tf_stretch(fit, fit.time_s, figures._dry_radius(res))
+    drawn = figures.tf_stretch(fit, fit.time_s, figures.dry_radius(res))
     lam0 = res.stretch[0]
     assert drawn / lam0 == pytest.approx(fit.fitted_stretch, rel=1e-12)
     numerical = fit.history().stretch_at(fit.time_s)
