@@ -22,7 +22,7 @@ from gelswell.model import constitutive as cl
 from gelswell.model import equilibrium, membrane, timescale
 from gelswell.model.presets import PAPER_CASES, preset
 from gelswell.reduced import fd
-from gelswell.results import PROFILE_FIELDS, SwellingResult
+from gelswell.results import SwellingResult
 
 #: tau (= D0 t / a^2) after which the surface stretch has converged to better than 1e-6
 #: (measured: free 4.6e-8 at tau = 400; constrained 3.2e-6 at tau = 20, 1e-8 at 40).

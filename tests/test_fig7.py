@@ -1,5 +1,6 @@
-"""The paper's Fig. 7 (gelswell.studies.fig7): the fitted G_m exponents equal an independent
-computation, and paper_fig7 runs end to end (rows, files, transient final values vs roots)."""
+"""The paper's Fig. 7 (gelswell.studies.paper.fig7): the fitted G_m exponents equal an
+independent computation, and paper_fig7 runs end to end (rows, files, transient final values
+vs roots)."""
 from __future__ import annotations
 
 import math
@@ -12,7 +13,8 @@ from scipy.optimize import brentq
 import gelswell.fem.solver  # noqa: F401  (PETSc initialised on every rank, collectively)
 from gelswell.model.parameters import K_B
 from gelswell.model.presets import preset
-from gelswell.studies import fig7, plotting
+from gelswell.studies import plotting
+from gelswell.studies.paper import fig7
 
 KEY = "membrane.G_m"
 

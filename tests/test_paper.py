@@ -156,7 +156,7 @@ def test_tf_fits_follow_the_full_model(table, paper_dir):
     t_half = res.time_to_fraction(0.5, final=lam_eq)
     D_half = x_half * fit.final_radius**2 / t_half
     assert fit.D == pytest.approx(D_half, rel=0.25)
-    drawn = figures.tf_stretch(fit, fit.time_s, figures._dry_radius(res))
+    drawn = figures.tf_stretch(fit, fit.time_s, figures.dry_radius(res))
     lam0 = res.stretch[0]
     assert drawn / lam0 == pytest.approx(fit.fitted_stretch, rel=1e-12)
     numerical = fit.history().stretch_at(fit.time_s)
@@ -175,11 +175,16 @@ def test_table_numbers_match_0_2_0(paper_dir):
             return {r["key"]: r for r in csv.DictReader(fh)}
 
     old, new = rows(ref_path), rows(paper_dir / "paper_table.csv")
+    # Rows read off the pressure profiles: since 0.3.0 the FEM's pore pressure is recovered from
+    # equilibrium (fem/post.py) instead of the pointwise mu - mu_mix(J); at 20 h the two
+    # differ by 6e-11 relative.
+    from_profiles = {"pore_pressure_transient_abs:membrane-2.24MPa": 1e-8}
     assert set(old) <= set(new), sorted(set(old) - set(new))
     for key, r in old.items():
         for col in ("paper", "computed", "rel_diff"):
             if r[col] in ("", "nan"):
                 assert new[key][col] == r[col], (key, col)
                 continue
-            assert float(new[key][col]) == pytest.approx(float(r[col]), rel=1e-12, abs=1e-300), \
+            rel = 1e-12 if col == "paper" else from_profiles.get(key, 1e-12)
+            assert float(new[key][col]) == pytest.approx(float(r[col]), rel=rel, abs=1e-300), \
                 (key, col)

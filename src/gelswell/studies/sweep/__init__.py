@@ -16,7 +16,7 @@ The modules: :mod:`~gelswell.studies.sweep.values` (the swept values, the csv co
 :mod:`~gelswell.studies.sweep.cases` (plan, cache, one case), :mod:`~gelswell.studies.sweep.pool`
 (processes and ranks), :mod:`~gelswell.studies.sweep.result` (SweepResult, sweep.csv,
 sweep.json), :mod:`~gelswell.studies.sweep.plots`, :mod:`~gelswell.studies.sweep.run`
-(:func:`run_sweep`).  The paper's Fig. 7 is built on them in :mod:`gelswell.studies.fig7`.
+(:func:`run_sweep`).  The paper's Fig. 7 is built on them in :mod:`gelswell.studies.paper.fig7`.
 """
 from gelswell.studies.sweep.cases import DEFAULT_HOURS, SOLVERS, case_digest
 from gelswell.studies.sweep.plots import plot_sweep
