@@ -460,6 +460,9 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     Raises :class:`SolverFailure` (with the partial result) if a step fails after
     ``numerics.max_cutbacks`` halvings.
     """
+    if params.geometry.shape != "sphere":
+        raise ParameterError(f"the fd solver does not yet solve geometry.shape = "
+                             f"{params.geometry.shape!r}: use the fem solver.")
     o = _options(params, tau_end, dict(
         n_points=n_points, grading=grading, theta=theta, n_steps=n_steps,
         first_step=first_step, growth_rate=growth_rate, n_startup=n_startup,
