@@ -23,6 +23,16 @@ from gelswell.model import constitutive as cl
 from gelswell.model.parameters import Parameters
 
 
+def constant_value(e) -> float | None:
+    """The value of an expression that does not vary over the mesh (a number, or a UFL
+    constant value such as the held stretch l0 or a zero rate), else None."""
+    if isinstance(e, (int, float)):
+        return float(e)
+    if isinstance(e, ufl.constantvalue.ConstantValue):
+        return float(e)
+    return None
+
+
 class EquilibriumStress:
     """The normal true stress of a 1-D shape recovered from radial equilibrium:
 
@@ -40,7 +50,9 @@ class EquilibriumStress:
         msh = prob.msh
         cell = msh.ufl_cell().cellname()
         self.pts, self.wts = compat.quadrature(cell, quadrature_degree)
-        self.expr = compat.expression(prob.geom.stress_rate(u, prob.c), points=self.pts)
+        rate = prob.geom.stress_rate(u, prob.c)
+        self.rate = constant_value(rate)    # the slab: sigma_1 is uniform
+        self.expr = None if self.rate is not None else compat.expression(rate, points=self.pts)
         self.msh = msh
         self.cells = compat.owned_cells(msh)
         x = ufl.SpatialCoordinate(msh)[0]
@@ -56,8 +68,11 @@ class EquilibriumStress:
 
     def __call__(self, x, face_stress: float) -> np.ndarray:
         """sigma_1 (kT/Omega) at the points ``x`` (mesh vertices)."""
-        vals = compat.eval_expression(self.expr, self.msh, self.cells)
-        local = (vals.reshape(len(self.cells), -1) @ self.wts) * self.h
+        if self.expr is None:
+            local = self.rate * self.h
+        else:
+            vals = compat.eval_expression(self.expr, self.msh, self.cells)
+            local = (vals.reshape(len(self.cells), -1) @ self.wts) * self.h
         per_cell = np.concatenate(self.comm.allgather(local))[self.order]
         tail = np.concatenate([np.cumsum(per_cell[::-1])[::-1], [0.0]])  # over x_lo >= rho
         return face_stress + tail[np.searchsorted(self.x_lo, np.asarray(x) - self.tol)]
@@ -99,7 +114,12 @@ class Post:
             f = fem.Function(self.V1)
             f.name = name
             self.funcs[name] = f
-            if name not in self.recovered:
+            if name in self.recovered:
+                continue
+            value = constant_value(e)
+            if value is not None:       # a held stretch: the same at every vertex
+                f.x.array[:] = value
+            else:
                 self.exprs[name] = compat.expression(e, self.V1)
         self.x_local = self.V1.tabulate_dof_coordinates()[:, 0].copy()
         n_owned = self.V1.dofmap.index_map.size_local
