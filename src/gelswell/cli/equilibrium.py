@@ -16,7 +16,8 @@ def cmd_equilibrium(args) -> int:
         d["preset"] = params.name
         print(json.dumps(d, indent=2))
         return 0
-    print(f"final homogeneous state of '{params.name}' (membrane law: {params.membrane.law})")
+    print(f"final homogeneous state of '{params.name}' ({params.geometry.shape}, membrane law: "
+          f"{params.membrane.law})")
     print_table(state_rows(st))
     return 0
 
@@ -31,8 +32,17 @@ def state_rows(st):
         ("pore pressure", f"{st.pore_pressure_Pa / 1e6:.5f}", "MPa"),
         ("osmotic pressure", f"{st.osmotic_pressure_Pa / 1e6:.5f}", "MPa"),
         ("D(J_inf)", f"{st.D_inf_m2_s:.4e}", "m^2/s"),
+    ] + _held_rows(st) + [
         ("residual", f"{st.residual:.2e}", "kT"),
     ]
+
+
+def _held_rows(st):
+    """The stress in the directions a slab or a cylinder holds at its prepared stretch."""
+    what = {"slab": "in-plane stress (substrate)", "cylinder": "axial stress (held)"}
+    if st.shape not in what:
+        return []
+    return [(what[st.shape], f"{st.held_stress_Pa / 1e6:.5f}", "MPa")]
 
 
 def cmd_presets(args) -> int:

@@ -23,6 +23,8 @@ def cmd_run(args) -> int:
             sys.stderr.write(f"gelswell run: {exc}\n")
         return EXIT_NOT_CONVERGED
     if is_root():
+        for w in res.warnings:
+            sys.stderr.write(f"gelswell run: warning: {w}\n")
         s = res.summary()
         t95 = s["time_to_95pct_h"]
         t95_text = f"after {t95:.3g} h" if t95 is not None else "not reached yet"

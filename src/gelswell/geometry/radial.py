@@ -149,6 +149,10 @@ class RadialShape:
         """True normal stress on the bath face of outward stretch ``stretch`` (kT/Omega)."""
         return -equilibrium.membrane_pressure(stretch, c, self.name, self.l0)
 
+    def warnings(self, final_J: float) -> list[str]:
+        """What a user must know about the 1-D answer for this shape (none by default)."""
+        return []
+
 
 class Sphere(RadialShape):
     """F = diag(1 + u', 1 + u/rho, 1 + u/rho), weight rho^2, symmetry at the centre."""
@@ -244,6 +248,20 @@ class Slab(RadialShape):
     def principal_variation(self, v):
         return v.dx(0), 0, 0
 
+    def warnings(self, final_J: float) -> list[str]:
+        """A bonded layer swollen beyond about 2.5 (the literature's creasing thresholds of a
+        bonded layer lie between about 2.5 and 3.4, e.g. Kang and Huang 2010) creases in 2-D
+        and 3-D; the 1-D solution is the homogeneous branch."""
+        if final_J <= CREASE_SWELLING_RATIO:
+            return []
+        return [f"the bonded layer's equilibrium swelling ratio J = {final_J:.3g} exceeds the "
+                f"creasing threshold of a bonded layer (about {CREASE_SWELLING_RATIO:g}-3.4): "
+                "a real layer creases at its surface; this 1-D run gives the homogeneous "
+                "(uncreased) branch."]
+
+
+#: the lowest swelling ratio at which a bonded layer is reported to crease (docs/geometries.md)
+CREASE_SWELLING_RATIO = 2.5
 
 SHAPES = {"sphere": Sphere, "cylinder": Cylinder, "slab": Slab}
 

@@ -64,4 +64,5 @@ class RunRecorder:
             profile_time_s=pt * self.seconds_per_tau,
             profiles=profiles, solver=self.solver, time_scale=self.params.numerics.time_scale,
             seconds_per_tau=self.seconds_per_tau, equilibrium_stretch=self.equilibrium_stretch,
-            parameters=self.params.to_dict(), complete=complete, message=message, stats=stats)
+            parameters=self.params.to_dict(), complete=complete, message=message, stats=stats,
+            warnings=self.shape.warnings(self.shape.volume_ratio(self.equilibrium_stretch)))

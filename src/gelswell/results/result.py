@@ -90,6 +90,7 @@ class SwellingResult:
     complete: bool = True
     message: str = ""
     stats: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         unknown = set(self.series) - set(SERIES)
@@ -163,6 +164,8 @@ class SwellingResult:
             "final_surface_stress_Pa": float(self.surface_stress_Pa[-1]),
             "final_water_uptake": float(self.water_uptake[-1]),
             "final_flux_integral": float(self.flux_integral[-1]),
+            "shape": self.parameters.get("geometry.shape", "sphere"),
+            "warnings": list(self.warnings),
         }
         for pct in (90, 95, 99):
             t = self.time_to_fraction(pct / 100.0)
@@ -218,7 +221,8 @@ class SwellingResult:
             seconds_per_tau=summ["seconds_per_tau"],
             equilibrium_stretch=summ["equilibrium_stretch"],
             parameters=summ["parameters"], complete=summ["complete"],
-            message=summ["message"], stats=summ.get("stats", {}))
+            message=summ["message"], stats=summ.get("stats", {}),
+            warnings=summ.get("warnings", []))
         prof = out / "profiles.npz"
         if prof.exists():
             with np.load(prof) as z:
