@@ -71,3 +71,12 @@ def test_fit_paper_beads_recovers_the_truth(tmp_path):
     for key, t in truth.items():
         v, se = fit["parameters"][key]["value"], fit["parameters"][key]["stderr"]
         assert abs(v - t) < 4 * se, (key, v, se, t)
+
+
+def test_shapes_side_by_side(tmp_path):
+    text = run([DEMOS / "shapes_side_by_side.py", tmp_path], tmp_path)
+    assert (tmp_path / "shapes.png").stat().st_size > 5000
+    rows = re.findall(r"final stretch ([\d.]+) \(at [\d.]+ h ([\d.]+)\)", text)
+    assert len(rows) == 5
+    for root, at_end in rows:      # every shape has reached its exact final state
+        assert float(at_end) == pytest.approx(float(root), rel=2e-4)
