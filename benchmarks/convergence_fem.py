@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/convergence_fem.py --preset membrane-2.24MPa --kind time
     .venv/bin/python benchmarks/convergence_fem.py --preset free --kind space
+    .venv/bin/python benchmarks/convergence_fem.py --preset free --set geometry.shape=slab
 
 time:  mesh fixed, n_steps = N0, 2 N0, 4 N0, ... at a fixed growth parameter c of the time grid
        (so every refinement halves every step); reference 2^k N0 steps with k one more.
@@ -18,7 +19,9 @@ import numpy as np
 
 from gelswell.api import end_tau
 from gelswell.fem.solver import solve
-from gelswell.model import equilibrium, parameters
+from gelswell.model import equilibrium
+from gelswell.model.parameters import parse_set
+from gelswell.model.presets import preset
 from gelswell.stepping import growth_rate
 
 
@@ -31,6 +34,7 @@ def run(params, tau_end, spt, n_steps, first_step, n_el):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--preset", default="membrane-2.24MPa")
+    ap.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a value")
     ap.add_argument("--kind", choices=["time", "space"], default="time")
     ap.add_argument("--hours", type=float, default=20.0)
     ap.add_argument("--levels", type=int, default=4)
@@ -39,7 +43,7 @@ def main():
                     help="cells (time study) or steps (space study)")
     args = ap.parse_args()
 
-    params = parameters.preset(args.preset)
+    params = preset(args.preset).with_values(parse_set(args.set))
     num = params.numerics
     tau_end, spt = end_tau(params, hours=args.hours)
     c = growth_rate(tau_end, num.n_steps, num.first_step)
@@ -75,7 +79,8 @@ def main():
 
     t_h = ref.time_h[idx(base * 2**(args.levels + 1))] if args.kind == "time" else ref.time_h[idx]
     eq = equilibrium.solve(params).stretch
-    print(f"# {args.preset}, {args.kind} convergence, t_end = {args.hours} h, "
+    print(f"# {args.preset} {' '.join(args.set or [])}, {args.kind} convergence, "
+          f"t_end = {args.hours} h, "
           f"equilibrium stretch {eq:.6f}")
     head = (f"| {label} | " + " | ".join(f"err @ {t:.3g} h" for t in t_h)
             + " | order (max err) | wall s |")
