@@ -27,7 +27,7 @@ from gelswell.studies.paper.cases import (
 )
 from gelswell.studies.paper.kinetics import FIT_SHIFT, fig6, fig8
 from gelswell.studies.paper.make import CASE_FIGURES, FIGURES, make_figures, make_paper
-from gelswell.studies.paper.profiles import CLIP_BEFORE_H, PROFILE_CASES, fig3, fig4, fig5
+from gelswell.studies.paper.profiles import PROFILE_CASES, RESOLVED_FROM_H, fig3, fig4, fig5
 from gelswell.studies.paper.table import (
     EQ_FRACTION,
     FIT_END_FRACTION,
@@ -46,7 +46,7 @@ from gelswell.studies.paper.tf import TF_FINAL_RADIUS, TF_FIT_POINTS, tf_fit, tf
 
 __all__ = ["CASE_COLORS", "CASE_LABELS", "CONSTANT_CHI_CASES", "QUICK_VALUES", "case_parameters",
            "dry_radius", "equilibria", "load_cases", "run_cases", "FIT_SHIFT", "fig6", "fig8",
-           "CASE_FIGURES", "FIGURES", "make_figures", "make_paper", "CLIP_BEFORE_H",
+           "CASE_FIGURES", "FIGURES", "make_figures", "make_paper", "RESOLVED_FROM_H",
            "PROFILE_CASES", "fig3", "fig4", "fig5", "EQ_FRACTION", "FIT_END_FRACTION",
            "FIT_START_FACTOR", "FIT_WINDOW_TEXT", "PAPER_STRETCH", "RATIO_TIMES_H",
            "constant_chi_rows", "paper_table", "power_law_fit", "read_table", "tf_rows",

@@ -19,7 +19,10 @@ from gelswell.studies.plotting import pyplot, save
 #: The two cases of the profile figures (Figs. 3-5), as in the paper.
 PROFILE_CASES = ("free", "membrane-2.24MPa")
 #: Constrained-case pressure/stress profiles: y-range fitted to the outputs from this time (h).
-CLIP_BEFORE_H = 1e-2
+#: stress and pressure profiles before this time are not drawn: at the default mesh they are not
+#: resolved (FEM and FD-800 agree within 2e-2 of each field's largest value from 1e-3 h on,
+#: not before; docs/verification.md, "Profiles")
+RESOLVED_FROM_H = 1e-3
 
 
 # ---------------------------------------------------------------- shared axes ----
@@ -38,35 +41,29 @@ def _time_colors(n: int):
 
 
 def _profile_axes(ax, res: SwellingResult, field: str, scale: float = 1.0, legend=False,
-                  clip_before_h: float | None = None):
-    """Profiles of ``field`` at the stored times.  ``clip_before_h``: fit the y-range to the
-    profiles from that time on (the sharp front peaks of the first outputs would flatten the
-    rest) and say on the panel how far the clipped peaks go."""
+                  resolved_from_h: float | None = None):
+    """Profiles of ``field`` at the stored times.  ``resolved_from_h``: draw only the
+    profiles from that time on and say on the panel that the earlier ones are not resolved."""
     y = res.profiles[field] * scale
     times_h = np.asarray(res.profile_time_s) / 3600.0
     colors = _time_colors(len(times_h))
+    hidden = 0
     for j in range(len(times_h)):
-        ax.plot(res.rho, y[j], color=colors[j], lw=1.2, label=_hours_label(times_h[j]))
-    if clip_before_h is not None:
-        late = y[times_h >= clip_before_h]
-        lo, hi = np.nanmin(late), np.nanmax(late)
-        pad = 0.08 * (hi - lo if hi > lo else 1.0)
-        ylo, yhi = lo - pad, hi + pad
-        ext_lo, ext_hi = np.nanmin(y), np.nanmax(y)
-        if ext_lo < ylo or ext_hi > yhi:
-            ax.set_ylim(ylo, yhi)
-            ext = ext_lo if ylo - ext_lo > ext_hi - yhi else ext_hi
-            ax.text(0.98, 0.04 if ext == ext_lo else 0.96,
-                    f"front peaks of t < {clip_before_h:g} h clipped\n(extreme {ext:.3g})",
-                    transform=ax.transAxes, ha="right", va="bottom" if ext == ext_lo else "top",
-                    fontsize=6, color="0.3")
+        if resolved_from_h is not None and 0 < times_h[j] < resolved_from_h:
+            hidden += 1
+            continue
+        ax.plot(res.coord, y[j], color=colors[j], lw=1.2, label=_hours_label(times_h[j]))
+    if hidden:
+        ax.text(0.98, 0.04, f"{hidden} profiles of t < {resolved_from_h:g} h not drawn:\n"
+                "not resolved by the mesh", transform=ax.transAxes, ha="right", va="bottom",
+                fontsize=6, color="0.3")
     ax.set_xlim(1.0, 0.0)    # surface (left) to centre (right), as in the paper
     ax.set_xlabel(r"dry radius $\rho = R/a$ (surface $\to$ centre)")
     if legend:
         ax.legend(ncol=2, loc="best", title="time", title_fontsize=7, handlelength=1.5)
 
 
-def _profile_grid(plt, results, rows, title, clip=()):
+def _profile_grid(plt, results, rows, title, resolved=()):
     """rows: list of (field, scale, ylabel); one column per profile case."""
     cases = [c for c in PROFILE_CASES if c in results]
     fig, axes = plt.subplots(len(rows), len(cases), figsize=(3.6 * len(cases), 2.5 * len(rows)),
@@ -76,8 +73,7 @@ def _profile_grid(plt, results, rows, title, clip=()):
         for j, c in enumerate(cases):
             ax = axes[i, j]
             _profile_axes(ax, results[c], field, scale,
-                          clip_before_h=CLIP_BEFORE_H if (field in clip and c != "free")
-                          else None)
+                          resolved_from_h=RESOLVED_FROM_H if field in resolved else None)
             ax.set_ylabel(ylabel)
             ax.set_title(f"({letters[i]}) {CASE_LABELS[c]}")
             if i < len(rows) - 1:
@@ -159,7 +155,7 @@ def fig4(results, out: Path) -> list[Path]:
             ("osmotic_normalised", 1.0, r"$\tilde\Pi = \Pi/(N k_B T)$")]
     fig, axes = _profile_grid(plt, results, rows,
                               "Fig. 4: elastic stresses, pore pressure and osmotic pressure "
-                              "(colours as in Fig. 3)", clip={"pore_pressure_Pa"})
+                              "(colours as in Fig. 3)", resolved={"pore_pressure_Pa"})
     for ax in axes[3]:
         ax.set_yscale("symlog", linthresh=1.0)
         ax.set_ylim(top=0.5)
@@ -213,7 +209,7 @@ def fig5(results, out: Path) -> list[Path]:
         for j, c in enumerate(cases[:2]):
             ax = fig.add_subplot(gs[i, j])
             _profile_axes(ax, results[c], field, 1e-6, legend=(i == 0 and j == 0),
-                          clip_before_h=None if c == "free" else CLIP_BEFORE_H)
+                          resolved_from_h=RESOLVED_FROM_H)
             ax.set_ylabel(label)
             ax.set_title(f"({'ab'[i]}) {CASE_LABELS[c]}")
             if i == 0:
