@@ -38,6 +38,7 @@ paper: setup
 bench: setup
 	$(PY) benchmarks/bench_fem.py
 	$(PY) benchmarks/bench_fd.py
+	$(PY) benchmarks/bench_fd_shapes.py
 	$(PY) benchmarks/cross_fem_fd.py
 	$(PY) benchmarks/bench_sweep.py
 

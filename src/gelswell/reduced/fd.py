@@ -1,11 +1,17 @@
 """The paper's reduced J-form, as a finite-volume solver independent of FEniCSx.
 
 An independent check of the FEM solver: same ``Parameters`` in, same
-:class:`~gelswell.results.SwellingResult` out (``solver="fd"``).
+:class:`~gelswell.results.SwellingResult` out (``solver="fd"``), for every 1-D shape of
+``geometry.shape``.  Below the sphere's formulas; the cylinder (plane strain at the axial
+stretch l0 = J0^(1/3)) and the bonded slab replace the closure, the equilibrium rate, the
+mobility, the membrane pressure and the bath-face observables by their own
+(:mod:`gelswell.reduced.fd_shapes`, one strategy class per shape, with the table of what
+differs); the scheme, the time stepping and Newton are shared.
 
-Formulation (docs/model.md sections 3-4, paper sections 2.4-2.8)
------------------------------------------------------------
-The only field is the swelling ratio ``J(rho, tau)`` on the dry radius ``rho`` in [0, 1].
+Formulation (docs/model.md sections 3-4 and 11, paper sections 2.4-2.8)
+-----------------------------------------------------------------------
+The only field is the swelling ratio ``J(rho, tau)`` on the dry coordinate ``rho`` in [0, 1]
+(the radius; the height ``Z`` of the slab).
 
 * Closure (eq. 19): ``lambda_t^3 rho^3 = V(rho) = int_0^rho 3 x^2 J dx``;
   ``lambda_r = J / lambda_t^2``.
@@ -38,7 +44,9 @@ error about 1e-4 at N = 200 at every time; docs/verification-fd.md).  The surfac
 
 * Unknowns, interleaved so that the Jacobian is banded (3 sub-, 2 super-diagonals):
   ``x = [J_0, L_0, J_1, L_1, ..., J_{N-1}, L_{N-1}, J_s]`` with ``J_i`` the cell average and
-  ``L_i = lambda_t^3`` at the outer face ``rho_{i+1/2}`` of cell ``i``.
+  ``L_i = lambda_t^3`` at the outer face ``rho_{i+1/2}`` of cell ``i`` (the cylinder:
+  ``l0 lambda_t^2``; the slab has no closure, ``x = [J_0, ..., J_{N-1}, J_s]``, one band
+  each side).
 * Closure, exact for cell averages: ``L_i rho_{i+1/2}^3 - L_{i-1} rho_{i-1/2}^3 = w_i J_i``,
   ``w_i = rho_{i+1/2}^3 - rho_{i-1/2}^3`` (the discrete ``dV/drho = 3 rho^2 J``).  At a cell
   centre ``V(rho_i) = V_{i-1/2} + J_i (rho_i^3 - rho_{i-1/2}^3)`` (second order).
@@ -75,36 +83,29 @@ from gelswell.errors import (
     ParameterError,
     SolverFailure,  # noqa: F401  (re-exported)
 )
-from gelswell.geometry.radial import Sphere
+from gelswell.geometry.radial import shape_of
 from gelswell.model import constitutive as cl
-from gelswell.model import equilibrium, membrane
+from gelswell.model import equilibrium
 from gelswell.model.parameters import Parameters
+from gelswell.reduced.fd_shapes import RADIAL_BANDS, fv_shape, radial_faces
 from gelswell.results import PROFILE_FIELDS, RunRecorder, SwellingResult
 from gelswell.stepping import StepRejected, march, output_times, time_grid_c
 from gelswell.stepping import growth_rate as _growth_rate
 
-#: Bandwidths of the Jacobian in the interleaved ordering (lower, upper).
-BANDS = (3, 2)
-_N_COLOURS = BANDS[0] + BANDS[1] + 1
+#: Bandwidths of the sphere's and the cylinder's Jacobian (lower, upper); the slab's are
+#: (1, 1) (``ReducedProblem.bands``).
+BANDS = RADIAL_BANDS
 _CS_STEP = 1e-30          # complex-step size (no cancellation: any tiny value works)
 #: Largest change of log(J - 1) or log(lambda_t^3) in one Newton update.
 _MAX_LOG_STEP = 3.0
 
 
-# ------------------------------------------------------------------ grid ----
-def radial_faces(n_points: int, grading: float = 1.0) -> np.ndarray:
-    """Cell faces on [0, 1]: ``rho = 1 - (1 - xi)^grading`` of a uniform ``xi`` (1 = uniform)."""
-    xi = np.linspace(0.0, 1.0, n_points + 1)
-    rf = 1.0 - (1.0 - xi) ** grading
-    rf[0], rf[-1] = 0.0, 1.0
-    return rf
-
-
 class ReducedProblem:
-    """The discrete reduced J-form of one parameter set on one grid.
+    """The discrete reduced J-form of one parameter set on one grid, for the shape of
+    ``params.geometry.shape`` (its parts: :mod:`gelswell.reduced.fd_shapes`).
 
-    All methods accept a state ``x`` of shape ``(..., 2 N + 1)`` (leading axes are
-    broadcast, which vectorises the complex-step Jacobian over the colours).
+    All methods accept a state ``x`` of shape ``(..., size)`` (leading axes are broadcast,
+    which vectorises the complex-step Jacobian over the colours).
     """
 
     def __init__(self, params: Parameters, n_points: int = 200, grading: float = 2.0):
@@ -116,89 +117,69 @@ class ReducedProblem:
                                  "(1 = uniform grid).")
         self.params = params
         self.c = cl.Coefficients.from_parameters(params)
-        self.N = N = int(n_points)
-        rf = radial_faces(N, grading)
-        rc = 0.5 * (rf[:-1] + rf[1:])
-        self.rf, self.rc = rf, rc
-        self.w = rf[1:] ** 3 - rf[:-1] ** 3                 # 3 int_cell x^2 dx
-        self.rf3 = rf ** 3
-        self.rc3 = rc ** 3
-        self.dc3 = rc ** 3 - rf[:-1] ** 3                   # inner half of each cell
-        self.rfi = rf[1:-1]                                  # interior faces
-        self.dri = rc[1:] - rc[:-1]
-        self.ai = (self.rfi - rc[:-1]) / self.dri            # linear interpolation weight
-        self.dr_s = 1.0 - rc[-1]
-        self.size = 2 * N + 1
+        self.shape = shape_of(params)
+        self.kind = fv_shape(params, self.shape, self.c, int(n_points), grading)
+        self.grid = self.kind.grid
+        self.N = self.grid.N
+        self.size = self.kind.size
+        self.bands = self.kind.bands
+        self.shift = self.kind.shift
+        self.s2v = self.shape.surface_to_volume
         self.J0 = params.material.J0
 
     # ------------------------------------------------------------ state ----
     def initial_state(self) -> np.ndarray:
-        """Uniform J0, stress-free: lambda_t^3 = J0 everywhere, J_s = J0 (docs/model.md
-        section 4)."""
-        x = np.full(self.size, self.J0)
-        return x
+        """Uniform J0, stress-free (docs/model.md section 4.6)."""
+        return self.kind.initial_state()
 
     def split(self, x):
-        N = self.N
-        return x[..., 0:2 * N:2], x[..., 1:2 * N:2], x[..., 2 * N]
-
-    def _kinematics(self, J, L, Js):
-        """lambda_t, lambda_r, g = mu_mix + sigma'_r at the N cell centres and (last) rho = 1;
-        V = lambda_t^3 rho^3 at the outer and inner face of each cell."""
-        c = self.c
-        V = L * self.rf3[1:]                                     # V at outer faces
-        Vin = np.concatenate([np.zeros_like(V[..., :1]), V[..., :-1]], axis=-1)
-        lt_c = ((Vin + J * self.dc3) / self.rc3) ** (1.0 / 3.0)   # eq. 19 at cell centres
-        lt_s = L[..., -1:] ** (1.0 / 3.0)                          # eq. 19 at rho = 1
-        Jall = np.concatenate([J, Js[..., None]], axis=-1)
-        lt = np.concatenate([lt_c, lt_s], axis=-1)
-        lr = Jall / lt**2
-        g = cl.mu_mix(Jall, c) + c.n * (lr**2 - 1) / Jall          # mu_mix + sigma'_r (section 3)
-        return lt, lr, g, V, Vin
+        """(cell values of J, closure unknowns L or None, J_s)."""
+        return self.kind.split(x)
 
     def _fluxes(self, J, L, Js):
-        c, n = self.c, self.c.n
-        lt, lr, g, V, Vin = self._kinematics(J, L, Js)
-        # interior faces
-        lt_f = L[..., :-1] ** (1.0 / 3.0)                          # eq. 19, exact at faces
-        J_f = J[..., :-1] + (J[..., 1:] - J[..., :-1]) * self.ai
-        lr_f = J_f / lt_f**2
-        # eq. 17: dmu/drho = dg/drho + 2 n (lr^2 - lt^2)/(lt^3 rho)
-        G = (g[..., 1:-1] - g[..., :-2]) / self.dri + 2 * n * (lr_f**2 - lt_f**2) / (
-            lt_f**3 * self.rfi)
-        F_int = self.rfi**2 * cl.radial_mobility(lr_f, lt_f, c) * G   # eq. 14: rho^2 m dmu/drho
-        # surface face (rho = 1): half-cell difference to the surface value J_s
-        lt_s, lr_s = lt[..., -1:], lr[..., -1:]
-        G_s = (g[..., -1:] - g[..., -2:-1]) / self.dr_s + 2 * n * (lr_s**2 - lt_s**2) / lt_s**3
-        F_s = cl.radial_mobility(lr_s, lt_s, c) * G_s
+        """Face fluxes ``F = rho^(d-1) m dmu/drho`` and the node values behind them."""
+        k, gr, c = self.kind, self.grid, self.c
+        l1, l2, aux = k.nodes(J, L, Js)                           # N centres + rho = 1
+        Jall = np.concatenate([J, Js[..., None]], axis=-1)
+        g = cl.mu_mix(Jall, c) + c.n * (l1**2 - 1) / Jall          # mu_mix + sigma'_1 (section 3)
+        # interior faces: J linearly interpolated, the stretches from it (and the closure)
+        J_f = J[..., :-1] + (J[..., 1:] - J[..., :-1]) * gr.ai
+        l1_f, l2_f = k.faces(J_f, L)
+        # dmu/drho = dg/drho - dsigma_1/drho (equilibrium)
+        G = (g[..., 1:-1] - g[..., :-2]) / gr.dri + k.rate(l1_f, l2_f, gr.rfi)
+        F_int = gr.area_i * k.mobility(l1_f, l2_f, J_f) * G
+        # bath face (rho = 1): half-cell difference to the surface value J_s
+        l1_s, l2_s = l1[..., -1:], l2[..., -1:]
+        G_s = (g[..., -1:] - g[..., -2:-1]) / gr.dr_s + k.rate(l1_s, l2_s, 1.0)
+        F_s = k.mobility(l1_s, l2_s, Jall[..., -1:]) * G_s
         zero = np.zeros_like(F_s)
         F = np.concatenate([zero, F_int, F_s], axis=-1)
-        return F, (lt, lr, g, V, Vin, G, G_s)
+        return F, (l1, l2, g, aux, G, G_s)
 
     def fluxes(self, x):
-        """Face fluxes ``F = rho^2 m dmu/drho`` at the N + 1 faces (F[0] = 0 at the centre)."""
+        """Face fluxes ``F = rho^(d-1) m dmu/drho`` at the N + 1 faces (F[0] = 0)."""
         return self._fluxes(*self.split(x))[0]
 
     def residual(self, x, J_old, F_old, dt, theta):
         """Scaled residual (each row O(1)): cell balances, closure, surface equation."""
-        N = self.N
+        k = self.kind
         J, L, Js = self.split(x)
-        F, (lt, _, g, V, Vin, _, _) = self._fluxes(J, L, Js)
+        F, (_, l2, g, aux, _, _) = self._fluxes(J, L, Js)
         r = np.empty(x.shape, dtype=np.result_type(x, float))
         div = theta * (F[..., 1:] - F[..., :-1]) + (1 - theta) * (F_old[1:] - F_old[:-1])
-        r[..., 0:2 * N:2] = (J - J_old) - 3.0 * dt / self.w * div         # eq. 18, theta-method
-        r[..., 1:2 * N:2] = (V - Vin) / self.w - J                       # eq. 19: dV = 3 rho^2 J
-        lt_s = lt[..., -1]
-        r[..., 2 * N] = g[..., -1] + membrane.pressure(lt_s, self.c)  # eq. 20/21: mu_b = 0
+        r[..., k.j_rows] = (J - J_old) - self.s2v * dt / self.grid.w * div   # theta-method
+        k.closure(r, J, L, aux)
+        r[..., -1] = g[..., -1] + k.surface_pressure(l2[..., -1])   # mu(1) = 0, sigma_1 = -P
         return r
 
     def jacobian_banded(self, x, J_old, F_old, dt, theta) -> np.ndarray:
         """Exact Jacobian in LAPACK banded storage (complex step, column colouring)."""
-        lo, up = BANDS
+        lo, up = self.bands
+        n_colours = lo + up + 1
         n = self.size
         cols = np.arange(n)
-        colour = cols % _N_COLOURS
-        X = np.repeat(x[None, :].astype(complex), _N_COLOURS, axis=0)
+        colour = cols % n_colours
+        X = np.repeat(x[None, :].astype(complex), n_colours, axis=0)
         X[colour, cols] += 1j * _CS_STEP
         R = self.residual(X, J_old, F_old, dt, theta).imag / _CS_STEP   # (colours, n)
         ab = np.zeros((lo + up + 1, n))
@@ -209,37 +190,42 @@ class ReducedProblem:
 
     # ---------------------------------------------------------- outputs ----
     def surface(self, x):
-        """(lambda_t(1), J_s)."""
-        return float(x[2 * self.N - 1]) ** (1.0 / 3.0), float(x[2 * self.N])
+        """(outward stretch of the bath face, J_s)."""
+        return self.kind.bath(x)[:2]
+
+    def bath(self, x):
+        """(outward stretch of the bath face, J_s, water uptake = volume ratio - J0)."""
+        return self.kind.bath(x)
 
     def profiles(self, x) -> dict[str, np.ndarray]:
-        """Every field of :data:`gelswell.results.PROFILE_FIELDS` at the cell centres and
-        rho = 1."""
-        c, n = self.c, self.c.n
+        """The shape's fields of :data:`gelswell.results.PROFILE_FIELDS` (the FEM's names:
+        ``stretch_d``, ``sigma_eff_d_Pa``, ``sigma_d_Pa`` per principal direction d, ...) at
+        the cell centres and rho = 1."""
+        c, n, gr = self.c, self.c.n, self.grid
         unit = self.params.material.stress_unit
         J, L, Js = self.split(x)
-        _, (lt, lr, g, _, _, G, G_s) = self._fluxes(J, L, Js)
+        _, (l1, l2, _, _, G, G_s) = self._fluxes(J, L, Js)
         # mu: the discrete potential of the fluxes, mu(1) = 0 (boundary condition)
-        steps = np.concatenate([G * self.dri, G_s * self.dr_s])
+        steps = np.concatenate([G * gr.dri, G_s * gr.dr_s])
         mu = np.concatenate([-np.cumsum(steps[::-1])[::-1], [0.0]])
         Jp = np.concatenate([J, [Js]])
         mix = cl.mu_mix(Jp, c)
         p = mu - mix                                  # pore pressure, docs/model.md section 3
-        s_eff_r = n * (lr**2 - 1) / Jp                       # sigma'_i = n (l_i^2 - 1)/J
-        s_eff_t = n * (lt**2 - 1) / Jp
-        out = {
-            "stretch_t": lt, "stretch_r": lr, "J": Jp, "fluid_fraction": 1 - 1 / Jp,
-            "mu_normalised": mu / n,
-            "sigma_eff_r_Pa": s_eff_r * unit, "sigma_eff_t_Pa": s_eff_t * unit,
-            "pore_pressure_Pa": p * unit, "osmotic_normalised": mix / n,
-            "sigma_r_Pa": (s_eff_r - p) * unit, "sigma_t_Pa": (s_eff_t - p) * unit,
-        }
+        out = {}
+        for d, li in zip(self.shape.directions, self.kind.principal(l1, l2)):
+            if f"stretch_{d}" not in out:
+                s_eff = n * (li**2 - 1) / Jp                  # sigma'_i = n (l_i^2 - 1)/J
+                out.update({f"stretch_{d}": li, f"sigma_eff_{d}_Pa": s_eff * unit,
+                            f"sigma_{d}_Pa": (s_eff - p) * unit})
+        out.update({"J": Jp, "fluid_fraction": 1 - 1 / Jp, "mu_normalised": mu / n,
+                    "pore_pressure_Pa": p * unit, "osmotic_normalised": mix / n})
         assert set(out) <= set(PROFILE_FIELDS)
-        return out
+        return {k: out[k] for k in PROFILE_FIELDS if k in out}
 
     @property
     def rho(self) -> np.ndarray:
-        return np.concatenate([self.rc, [1.0]])
+        """The coordinate of the profiles (``shape.coord_name``): centres and 1."""
+        return np.concatenate([self.grid.rc, [1.0]])
 
 
 # ---------------------------------------------------------------- Newton ----
@@ -247,35 +233,24 @@ class _NewtonFailure(Exception):
     pass
 
 
-def _update(x, dx, alpha, N):
-    """x moved by alpha dx, with the Newton step taken in log(J - 1) and log(L).
+def _update(x, dx, alpha, shift):
+    """x moved by alpha dx, with the Newton step taken in log(J - 1) and log(L) (``shift``:
+    1 at the J-like unknowns, 0 at L).
 
     The linearised step in ``y = log(J - 1)`` is ``dJ / (J - 1)`` (the same linear solve,
     columns rescaled), so ``J_new = 1 + (J - 1) exp(alpha dJ / (J - 1))``: ``J > 1`` and
     ``lambda_t > 0`` hold by construction, and the log-singularity of mu_mix at J = 1 and
     the jump of J over orders of magnitude in ``J - 1`` at the front become mild.
     """
-    out = np.empty_like(x)
-    base = x.copy()
-    base[0:2 * N:2] -= 1.0
-    base[2 * N] -= 1.0
+    base = x - shift
     step = np.clip(alpha * dx / base, -_MAX_LOG_STEP, _MAX_LOG_STEP)
-    out[:] = base * np.exp(step)
-    out[0:2 * N:2] += 1.0
-    out[2 * N] += 1.0
-    return out
+    return base * np.exp(step) + shift
 
 
-def _extrapolate(x_prev, x, ratio, N):
+def _extrapolate(x_prev, x, ratio, shift):
     """Linear extrapolation in log(J - 1), log(L) by ``ratio`` of the last step (the guess)."""
-    a, b = x_prev.copy(), x.copy()
-    for v in (a, b):
-        v[0:2 * N:2] -= 1.0
-        v[2 * N] -= 1.0
-    out = b * np.exp(np.clip(ratio * np.log(b / a), -_MAX_LOG_STEP, _MAX_LOG_STEP))
-    out[0:2 * N:2] += 1.0
-    out[2 * N] += 1.0
-    return out
+    a, b = x_prev - shift, x - shift
+    return b * np.exp(np.clip(ratio * np.log(b / a), -_MAX_LOG_STEP, _MAX_LOG_STEP)) + shift
 
 
 def newton(prob: ReducedProblem, x, J_old, F_old, dt, theta, *, atol, xtol, max_it):
@@ -289,7 +264,7 @@ def newton(prob: ReducedProblem, x, J_old, F_old, dt, theta, *, atol, xtol, max_
     be the test: it has a round-off floor that grows with ``dt / cell volume`` (stiff rows
     of the small cells at large steps).
     """
-    N = prob.N
+    shift = prob.shift
     r = prob.residual(x, J_old, F_old, dt, theta)
     nr = float(np.max(np.abs(r)))
     if not math.isfinite(nr):
@@ -300,18 +275,15 @@ def newton(prob: ReducedProblem, x, J_old, F_old, dt, theta, *, atol, xtol, max_
             return x, it
         ab = prob.jacobian_banded(x, J_old, F_old, dt, theta)
         try:
-            dx = solve_banded(BANDS, ab, -r, check_finite=False)
+            dx = solve_banded(prob.bands, ab, -r, check_finite=False)
         except (np.linalg.LinAlgError, ValueError) as exc:
             raise _NewtonFailure(f"singular Jacobian ({exc})") from None
         if not np.all(np.isfinite(dx)):
             raise _NewtonFailure("non-finite Newton update")
-        base = x.copy()
-        base[0:2 * N:2] -= 1.0
-        base[2 * N] -= 1.0
-        dy = float(np.max(np.abs(dx / base)))        # size of the step in log(J - 1), log(L)
+        dy = float(np.max(np.abs(dx / (x - shift))))        # size of the step in log(J - 1), log(L)
         alpha = 1.0
         for _ in range(8):
-            x_try = _update(x, dx, alpha, N)
+            x_try = _update(x, dx, alpha, shift)
             r_try = prob.residual(x_try, J_old, F_old, dt, theta)
             nr_try = float(np.max(np.abs(r_try)))
             if math.isfinite(nr_try):
@@ -344,7 +316,7 @@ class FdRun:
         self.prob = ReducedProblem(params, opts["n_points"], opts["grading"])
         self.J0 = params.material.J0
         self.run = RunRecorder(params, "fd", seconds_per_tau, equilibrium.solve(params).stretch,
-                               Sphere())
+                               self.prob.shape)
         self.x = self.prob.initial_state()
         self.F = self.prob.fluxes(self.x)   # zero: uniform stress-free state
         self.x_prev = self.dt_prev = None
@@ -356,10 +328,8 @@ class FdRun:
                       "growth_rate": opts["growth_rate"]}
 
     def record(self, tau):
-        prob, x = self.prob, self.x
-        lam, Js = prob.surface(x)
-        self.run.record(tau, lam, Js, float(x[2 * prob.N - 1]) - self.J0,   # lambda_t(1)^3 - J0
-                        self.flux_integral)
+        lam, Js, uptake = self.prob.bath(self.x)     # uptake: volume ratio - J0
+        self.run.record(tau, lam, Js, uptake, self.flux_integral)
 
     def snapshot(self, tau):
         self.run.snapshot(tau, self.prob.profiles(self.x))
@@ -370,10 +340,10 @@ class FdRun:
 
     def _newton(self, dt, th):
         prob, x, o = self.prob, self.x, self.opts
-        J_old = x[0:2 * prob.N:2].copy()
+        J_old = prob.split(x)[0].copy()
         guesses = [x]
         if o["predictor"] and self.x_prev is not None:
-            guesses.insert(0, _extrapolate(self.x_prev, x, dt / self.dt_prev, prob.N))
+            guesses.insert(0, _extrapolate(self.x_prev, x, dt / self.dt_prev, prob.shift))
         for i, guess in enumerate(guesses):
             try:
                 return newton(prob, guess.copy(), J_old, self.F, dt, th, atol=o["newton_atol"],
@@ -392,7 +362,7 @@ class FdRun:
         F_new = self.prob.fluxes(x_new)
         # theta-weighted surface inflow: the same weights as the cell balances, so the
         # discrete water balance is exact
-        self.flux_integral += 3.0 * dt * (th * F_new[-1] + (1 - th) * self.F[-1])
+        self.flux_integral += self.prob.s2v * dt * (th * F_new[-1] + (1 - th) * self.F[-1])
         # the initial state is no solution of the scheme (J_s jumps at 0+): extrapolate only
         # from computed steps
         self.x_prev, self.dt_prev = (self.x, dt) if tau > 0 else (None, None)
@@ -460,9 +430,6 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     Raises :class:`SolverFailure` (with the partial result) if a step fails after
     ``numerics.max_cutbacks`` halvings.
     """
-    if params.geometry.shape != "sphere":
-        raise ParameterError(f"the fd solver does not yet solve geometry.shape = "
-                             f"{params.geometry.shape!r}: use the fem solver.")
     o = _options(params, tau_end, dict(
         n_points=n_points, grading=grading, theta=theta, n_steps=n_steps,
         first_step=first_step, growth_rate=growth_rate, n_startup=n_startup,

@@ -1,0 +1,277 @@
+"""The per-shape parts of the reduced finite-volume solver (:mod:`gelswell.reduced.fd`).
+
+A 1-D shape resolves one direction, the dry coordinate ``rho`` in [0, 1] (the radius of the
+sphere and of the cylinder, the height ``Z`` of the bonded slab), and holds the others at
+the prepared stretch ``l0 = J0^(1/3)`` (docs/model.md section 11).  With ``d`` the shape's
+dimension (3, 2, 1: its surface-to-volume ratio), the reference volume below ``rho`` is
+``rho^d`` (in units of 4 pi a^3 / 3, pi a^2 per reference length, a per reference area), the
+current one ``V(rho) = int_0^rho d x^(d-1) J dx``, water is conserved as
+``dJ/dtau = rho^(1-d) d/drho (rho^(d-1) m dmu/drho)`` and the shared scheme of
+:mod:`gelswell.reduced.fd` needs from the shape only:
+
+================  ============================  ============================  ===============
+                  sphere                        cylinder (plane strain)       slab (bonded)
+================  ============================  ============================  ===============
+F                 diag(lr, lt, lt)              diag(lr, lt, l0)              diag(lz, l0, l0)
+closure           lt^3 rho^3 = V                l0 lt^2 rho^2 = V             none: lz = J/l0^2
+resolved stretch  lr = J / lt^2                 lr = J / (l0 lt)              lz = J / l0^2
+-d sigma_1/d rho  2 n (lr^2 - lt^2)/(lt^3 rho)  n (lr^2 - lt^2)/(l0 lt^2 rho)  0 (sigma_zz = 0)
+membrane, true    P_m(lt(1)) (sphere)           (dw/dl1)(lt(1), l0)/(lt l0)   none
+bath stretch      lt(1)                         lt(1)                         int_0^1 lz dZ
+================  ============================  ============================  ===============
+
+The true-stress equilibrium ``d sigma_1/dr + k (sigma_1 - sigma_2)/r = 0`` (k = 2 sphere,
+1 cylinder, 0 slab) has ``sigma_1 - sigma_2 = n (l1^2 - l2^2)/J`` (the pore pressure
+cancels), which gives the rate ``-d sigma_1/d rho`` of the table with ``dr = l1 d rho``,
+``r = l2 rho``.  With ``g = mu_mix(J) + n (l1^2 - 1)/J`` and ``mu = g - sigma_1``,
+``d mu/d rho = d g/d rho + rate``: a local expression.  The bath face has ``mu(1) = 0`` and
+``sigma_1(1) = -P``, the algebraic equation ``g(J_s) + P = 0`` for its value ``J_s``.  The
+mobility is the resolved component of (D/D0)(J - 1) C^-1, ``m = (D/D0)(J - 1)/l1^2``.
+
+Layout of the unknowns: the shapes with a closure interleave ``J_i`` with
+``L_i = V(rho_{i+1/2}) / rho_{i+1/2}^d`` (= lt^3 sphere, l0 lt^2 cylinder: the volume ratio
+of the part below the face; J0 initially) so that the Jacobian is banded with 3 sub- and 2
+super-diagonals; the slab needs no closure, its unknowns are the ``J_i`` and ``J_s`` (one
+band each side).  The last unknown is always ``J_s``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from gelswell.errors import ParameterError
+from gelswell.geometry.radial import RadialShape
+from gelswell.model import constitutive as cl
+from gelswell.model import equilibrium
+
+#: Bandwidths (lower, upper) of the Jacobian in the interleaved (J, L) ordering.
+RADIAL_BANDS = (3, 2)
+
+
+# ------------------------------------------------------------------ grid ----
+def radial_faces(n_points: int, grading: float = 1.0) -> np.ndarray:
+    """Cell faces on [0, 1]: ``rho = 1 - (1 - xi)^grading`` of a uniform ``xi`` (1 = uniform)."""
+    xi = np.linspace(0.0, 1.0, n_points + 1)
+    rf = 1.0 - (1.0 - xi) ** grading
+    rf[0], rf[-1] = 0.0, 1.0
+    return rf
+
+
+class FVGrid:
+    """Cell-centred grid of [0, 1] graded toward rho = 1, with the volume weights of a shape
+    of dimension ``dim`` (reference volume below rho = rho^dim)."""
+
+    def __init__(self, n_points: int, grading: float, dim: int):
+        self.N = int(n_points)
+        self.dim = dim
+        rf = radial_faces(self.N, grading)
+        rc = 0.5 * (rf[:-1] + rf[1:])
+        self.rf, self.rc = rf, rc
+        self.w = rf[1:] ** dim - rf[:-1] ** dim               # dim int_cell x^(dim-1) dx
+        self.rfd = rf ** dim
+        self.rcd = rc ** dim
+        self.dcd = rc ** dim - rf[:-1] ** dim                 # inner half of each cell
+        self.rfi = rf[1:-1]                                   # interior faces
+        self.area_i = self.rfi ** (dim - 1)                   # flux weight rho^(dim-1)
+        self.dri = rc[1:] - rc[:-1]
+        self.ai = (self.rfi - rc[:-1]) / self.dri             # linear interpolation weight
+        self.dr_s = 1.0 - rc[-1]
+
+
+# -------------------------------------------------------------- strategies ----
+class FVShape:
+    """The discrete kinematics, equilibrium rate, mobility, surface law and unknown layout of
+    one shape (see the module docstring).  Every method accepts arrays with leading axes
+    (complex too: the Jacobian is a complex step)."""
+
+    dim = 0                     # the shape's dimension d (= surface-to-volume ratio)
+    stride = 1                  # unknowns per cell
+    bands = (1, 1)              # (lower, upper) bandwidths of the Jacobian
+
+    def __init__(self, shape: RadialShape, c: cl.Coefficients, grid: FVGrid, J0: float):
+        if shape.surface_to_volume != self.dim:
+            raise ValueError(f"{shape.name}: surface-to-volume {shape.surface_to_volume} "
+                             f"is not the dimension {self.dim}")
+        self.shape, self.c, self.n, self.grid, self.J0 = shape, c, c.n, grid, J0
+        self.l0 = shape.l0
+        N = grid.N
+        self.size = self.stride * N + 1
+        self.j_rows = slice(0, self.stride * N, self.stride)
+        #: 1 at the J-like unknowns (Newton works in log(J - 1)), 0 at L (log L)
+        self.shift = np.zeros(self.size)
+        self.shift[self.j_rows] = 1.0
+        self.shift[-1] = 1.0
+
+    def initial_state(self) -> np.ndarray:
+        """Uniform J0, stress-free (docs/model.md section 4.6): every unknown is J0."""
+        return np.full(self.size, self.J0)
+
+    def split(self, x):
+        """(J at the cell centres, L at the outer faces or None, J_s)."""
+        raise NotImplementedError
+
+    def nodes(self, J, L, Js):
+        """(l1, l2, aux): the resolved and the second principal stretch at the N cell centres
+        and (last) the bath face; aux what :meth:`closure` needs."""
+        raise NotImplementedError
+
+    def faces(self, J_f, L):
+        """(l1, l2) at the interior faces, from the interpolated J_f."""
+        raise NotImplementedError
+
+    def rate(self, l1, l2, rho):
+        """-d sigma_1 / d rho from equilibrium (true stresses)."""
+        raise NotImplementedError
+
+    def mobility(self, l1, l2, J):
+        """m = (D/D0) (J - 1) / l1^2."""
+        return cl.permeability(J, self.c) * (J - 1) / l1**2
+
+    def surface_pressure(self, l2_s):
+        """True pressure of the membrane on the bath face."""
+        return equilibrium.membrane_pressure(l2_s, self.c, self.shape.name, self.l0)
+
+    def closure(self, r, J, L, aux) -> None:
+        """Write the closure rows of the residual ``r`` (none by default)."""
+
+    def principal(self, l1, l2):
+        """The three principal stretches, in the order of ``shape.directions``."""
+        raise NotImplementedError
+
+    def bath(self, x) -> tuple[float, float, float]:
+        """(outward stretch of the bath face, J_s, water uptake = volume ratio - J0)."""
+        raise NotImplementedError
+
+
+class _Radial(FVShape):
+    """Sphere and cylinder: the closure V = L rho^d with L interleaved."""
+
+    stride = 2
+    bands = RADIAL_BANDS
+
+    def split(self, x):
+        N = self.grid.N
+        return x[..., 0:2 * N:2], x[..., 1:2 * N:2], x[..., 2 * N]
+
+    def hoop(self, L):
+        """lt from L = V / rho^d."""
+        raise NotImplementedError
+
+    def resolved(self, J, lt):
+        """l1 = lr from J and lt."""
+        raise NotImplementedError
+
+    def hoop_float(self, L: float) -> float:
+        """:meth:`hoop` of one number (the bath face's stretch in the history)."""
+        raise NotImplementedError
+
+    def nodes(self, J, L, Js):
+        gr = self.grid
+        V = L * gr.rfd[1:]                                       # V at outer faces
+        Vin = np.concatenate([np.zeros_like(V[..., :1]), V[..., :-1]], axis=-1)
+        lt_c = self.hoop((Vin + J * gr.dcd) / gr.rcd)             # closure at cell centres
+        lt_s = self.hoop(L[..., -1:])                             # closure at rho = 1
+        Jall = np.concatenate([J, Js[..., None]], axis=-1)
+        lt = np.concatenate([lt_c, lt_s], axis=-1)
+        return self.resolved(Jall, lt), lt, (V, Vin)
+
+    def faces(self, J_f, L):
+        lt_f = self.hoop(L[..., :-1])                             # exact at faces
+        return self.resolved(J_f, lt_f), lt_f
+
+    def closure(self, r, J, L, aux) -> None:
+        V, Vin = aux
+        r[..., 1:2 * self.grid.N:2] = (V - Vin) / self.grid.w - J   # dV = d rho^(d-1) J
+
+    def bath(self, x):
+        L_s = float(x[2 * self.grid.N - 1])
+        return self.hoop_float(L_s), float(x[2 * self.grid.N]), L_s - self.J0
+
+
+class SphereFV(_Radial):
+    dim = 3
+
+    def hoop(self, L):
+        return L ** (1.0 / 3.0)
+
+    def hoop_float(self, L: float) -> float:
+        return L ** (1.0 / 3.0)
+
+    def resolved(self, J, lt):
+        return J / lt**2
+
+    def rate(self, l1, l2, rho):
+        return 2 * self.n * (l1**2 - l2**2) / (l2**3 * rho)
+
+    def mobility(self, l1, l2, J):
+        return cl.radial_mobility(l1, l2, self.c)   # (D/D0)(J - 1) lt^4/J^2, J = lr lt^2
+
+    def principal(self, l1, l2):
+        return l1, l2, l2
+
+
+class CylinderFV(_Radial):
+    dim = 2
+
+    def hoop(self, L):
+        return (L / self.l0) ** 0.5
+
+    def hoop_float(self, L: float) -> float:
+        return (L / self.l0) ** 0.5
+
+    def resolved(self, J, lt):
+        return J / (self.l0 * lt)
+
+    def rate(self, l1, l2, rho):
+        return self.n * (l1**2 - l2**2) / (self.l0 * l2**2 * rho)
+
+    def principal(self, l1, l2):
+        return l1, l2, np.full_like(l1, self.l0)
+
+
+class SlabFV(FVShape):
+    """No closure: lz = J / l0^2 pointwise, sigma_zz = 0 everywhere; the thickness ratio is
+    the cell sum of lz (exact for cell averages)."""
+
+    dim = 1
+
+    def split(self, x):
+        N = self.grid.N
+        return x[..., 0:N], None, x[..., N]
+
+    def nodes(self, J, L, Js):
+        Jall = np.concatenate([J, Js[..., None]], axis=-1)
+        lz = Jall / self.l0**2
+        return lz, np.full_like(lz, self.l0), None
+
+    def faces(self, J_f, L):
+        lz = J_f / self.l0**2
+        return lz, np.full_like(lz, self.l0)
+
+    def rate(self, l1, l2, rho):
+        return 0.0
+
+    def principal(self, l1, l2):
+        return l1, l2, l2
+
+    def bath(self, x):
+        N = self.grid.N
+        uptake = float(np.sum(self.grid.w * (x[:N] - self.J0)))   # int_0^1 (J - J0) dZ
+        return (self.J0 + uptake) / self.l0**2, float(x[N]), uptake
+
+
+FV_SHAPES = {"sphere": SphereFV, "cylinder": CylinderFV, "slab": SlabFV}
+
+
+def fv_shape(params, shape: RadialShape, c: cl.Coefficients, n_points: int,
+             grading: float) -> FVShape:
+    """The strategy of ``shape`` on its grid; refuses what the reduced form does not model."""
+    if shape.name == "cylinder" and params.geometry.axial != "held":
+        raise ParameterError(f"geometry.axial = {params.geometry.axial!r} is not allowed with "
+                             "the fd solver: it solves the cylinder held at its prepared "
+                             "axial stretch (plane strain).")
+    kind = FV_SHAPES[shape.name]
+    return kind(shape, c, FVGrid(n_points, grading, kind.dim), params.material.J0)
+
+
+__all__ = ["FVGrid", "FVShape", "SphereFV", "CylinderFV", "SlabFV", "FV_SHAPES", "fv_shape",
+           "radial_faces", "RADIAL_BANDS"]
