@@ -1,11 +1,13 @@
 """FEM against FD: the largest relative difference of the surface stretch at 0.5, 1, 2, 5, 10, 15 h,
 at the default settings and with both solvers refined (x2, x4 in cells/points and steps).
 
-    .venv/bin/python benchmarks/cross_fem_fd.py
+    .venv/bin/python benchmarks/cross_fem_fd.py            # the paper's three spheres
+    .venv/bin/python benchmarks/cross_fem_fd.py --shapes   # the other shapes and laws
 """
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -16,11 +18,25 @@ from gelswell.stepping import growth_rate
 HOURS = np.array([0.5, 1, 2, 5, 10, 15])
 
 
+#: the other shapes and membrane laws: label -> (preset, overrides)
+SHAPE_CASES = {
+    "sphere thin-shell 2.24 MPa": ("membrane-2.24MPa", {"membrane.law": "thin-shell"}),
+    "cylinder free": ("free", {"geometry.shape": "cylinder"}),
+    "cylinder paper 2.24 MPa": ("membrane-2.24MPa", {"geometry.shape": "cylinder"}),
+    "cylinder thin-shell 2.24 MPa": ("membrane-2.24MPa", {"geometry.shape": "cylinder",
+                                                          "membrane.law": "thin-shell"}),
+    "slab free": ("free", {"geometry.shape": "slab"}),
+}
+
+
 def main():
-    print("| preset | refinement | FEM cells / FD points | steps | max rel. difference |")
+    if "--shapes" in sys.argv[1:]:
+        cases = {k: preset(b).with_values(v) for k, (b, v) in SHAPE_CASES.items()}
+    else:
+        cases = {name: preset(name) for name in PAPER_CASES}
+    print("| case | refinement | FEM cells / FD points | steps | max rel. difference |")
     print("|---|---|---|---|---|")
-    for name in PAPER_CASES:
-        p = preset(name)
+    for name, p in cases.items():
         num = p.numerics
         tau_end, _ = end_tau(p, hours=15)
         c = growth_rate(tau_end, num.n_steps, num.first_step)

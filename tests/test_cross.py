@@ -40,6 +40,9 @@ def test_both_conserve_water_and_share_the_equilibrium(pair):
 SHAPE_CASES = {
     "cylinder-free": ("free", {"geometry.shape": "cylinder"}),
     "cylinder-paper": ("membrane-2.24MPa", {"geometry.shape": "cylinder"}),
+    "cylinder-thin-shell": ("membrane-2.24MPa", {"geometry.shape": "cylinder",
+                                                 "membrane.law": "thin-shell"}),
+    "sphere-thin-shell": ("membrane-2.24MPa", {"membrane.law": "thin-shell"}),
     "slab-free": ("free", {"geometry.shape": "slab"}),
 }
 
