@@ -1,13 +1,14 @@
 # gelswell: the commands the README gives.
 #   make paper   set up, then reproduce the paper's figures into results/paper/
 #   make test    set up, then ruff and the test suite (serial, then the MPI tests under mpirun -n 2)
+#   make test-debian13  the same tests on Debian 13 (dolfinx 0.9), in a cached chroot
 SHELL := /bin/bash
 PY := .venv/bin/python
 DEBS := python3-dolfinx-real python3-scipy python3-matplotlib python3-meshio python3-pytest \
         python3-tqdm python3-venv python3-pip python3-setuptools
 MPIRUN := mpirun --allow-run-as-root --oversubscribe -n 2
 
-.PHONY: setup lint test paper bench clean
+.PHONY: setup lint test test-debian13 paper bench clean
 
 # Idempotent: installs Debian's packages only when something is missing, then the venv.
 setup: .venv/.stamp
@@ -31,6 +32,11 @@ lint: setup
 test: lint
 	$(PY) -m pytest -q tests
 	$(MPIRUN) $(PY) -m pytest -q -m mpi -p no:cacheprovider tests
+
+# scripts/debian13.sh: needs root; builds or reuses the chroot in $GELSWELL_DEBIAN13_ROOT
+# (default /var/cache/gelswell/debian13-chroot), outside the project, and runs make test in it.
+test-debian13:
+	bash scripts/debian13.sh
 
 paper: setup
 	.venv/bin/gelswell paper --out results/paper

@@ -284,7 +284,8 @@ def _assemble_tensor(msh, expr):
     import ufl
     from dolfinx import fem
     dx = ufl.Measure("dx", domain=msh, metadata={"quadrature_degree": 2})
-    V = fem.TensorFunctionSpace(msh, ("DG", 0), shape=(3, 3))
+    from gelswell.fem import compat
+    V = compat.tensor_space(msh, "DG", 0, (3, 3))
     vec = fem.assemble_vector(fem.form(ufl.inner(expr, ufl.TestFunction(V)) * dx))
     n_owned = V.dofmap.index_map.size_local * V.dofmap.index_map_bs
     local = vec.array[:n_owned].reshape(-1, 9).sum(axis=0)

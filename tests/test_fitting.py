@@ -251,7 +251,7 @@ def test_the_three_size_conventions_give_the_same_fit(tmp_path):
     relative to the dry diameter 2a are the same data: the same D0 comes out."""
     c = paper_curves(0.01, 5, ("membrane-2.24MPa",), "fd", FD)[0]
     lam0 = 1.02 ** (1 / 3)
-    rows = list(zip(c.time_s / 3600, c.size))
+    rows = list(zip((c.time_s / 3600).tolist(), c.size.tolist()))  # floats: repr as in numpy 1
     head = "# preset = membrane-2.24MPa\n"
     f_ratio = write(tmp_path / "r.csv", head + "time_h,diameter_ratio\n"
                     + "".join(f"{t!r},{y!r}\n" for t, y in rows))

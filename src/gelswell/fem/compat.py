@@ -1,63 +1,84 @@
 """Every dolfinx-version-specific call of the project, and nowhere else.
 
-The rest of the code calls these functions (meshes, spaces, forms, expressions, PETSc
-assembly, boundary conditions, files) and never a dolfinx API that differs between versions.
-Written for dolfinx 0.5.2 (Debian 12).
+Works with dolfinx 0.5.2 (Debian 12: ufl 2022.2, basix 0.5.1, petsc4py 3.18) and dolfinx 0.9.0
+(Debian 13: ufl 2024.2, basix 0.9, petsc4py 3.22, numpy 2). Each difference is found by
+feature detection (an attribute, a parameter name, an import), never from a version string:
+
+- elements and spaces: ``ufl.FiniteElement``/``ufl.MixedElement`` + ``fem.FunctionSpace``
+  (0.5) or ``basix.ufl.element``/``basix.ufl.mixed_element`` + ``fem.functionspace`` (0.9);
+  ``fem.TensorFunctionSpace`` (0.5) or a shape in the element tuple (0.9);
+- ``dolfinx.fem.petsc`` must be imported explicitly in 0.9 (0.5 imported it with ``fem``);
+- a Function's PETSc vector: ``u.vector`` (0.5) or ``u.x.petsc_vec`` (0.9);
+- ``fem.form``/``fem.Expression`` options: ``jit_params``/``form_compiler_params`` (0.5) or
+  ``jit_options``/``form_compiler_options`` (0.9);
+- ``Expression.eval(cells)`` (0.5) or ``Expression.eval(mesh, cells)`` (0.9);
+- ``locate_entities_boundary`` needs the facet-to-cell connectivity made first in 0.9;
+- PETSc 3.22 (Debian 13) reads ``-snes_divergence_tolerance -1`` as "the default" (1e4), not
+  as "no test": :data:`SNES_NO_DIVERGENCE_TEST` is the value meaning "no test" in both.
+The PETSc assembly calls (``fem.petsc.*``) keep their positional signatures in both
+versions (only keyword names changed: ``scale`` -> ``alpha``); they are wrapped here all the
+same, so that a later dolfinx that changes them needs changes in this file only.
+Objects used directly elsewhere behave the same in both: ``fem.Function``, ``fem.Constant``,
+``Function.x.array``, ``Function.sub(i).interpolate``, ``Function.interpolate(Expression)``,
+``MeshTags.find``, ``tabulate_dof_coordinates``, ``geometry.x``, index maps.
 """
 from __future__ import annotations
 
+import inspect
 import logging
 
-import dolfinx.fem.petsc  # noqa: F401  (fem.petsc: explicit import needed in newer dolfinx)
+import dolfinx.fem.petsc as _fem_petsc  # 0.9: not imported by dolfinx.fem itself
 import numpy as np
 import ufl
 from dolfinx import fem, io, mesh
 from petsc4py import PETSc
 
-DOLFINX_VERSION = "0.5"
+try:  # basix >= 0.7: elements for fem.functionspace
+    import basix.ufl as _basix_ufl
+except ImportError:  # basix 0.5: elements come from ufl
+    _basix_ufl = None
+
+#: fem.functionspace (0.7+) or the FunctionSpace class (0.5)
+_functionspace = getattr(fem, "functionspace", None)
+#: the new element API: basix.ufl elements given to fem.functionspace
+NEW_ELEMENTS = (_functionspace is not None and _basix_ufl is not None
+                and hasattr(_basix_ufl, "mixed_element"))
+if _functionspace is None:
+    _functionspace = fem.FunctionSpace
+
+_FORM_PARAMS = inspect.signature(fem.form).parameters
+#: keyword names of the JIT and form-compiler options of fem.form / fem.Expression
+_JIT_KW, _FFCX_KW = (("jit_options", "form_compiler_options") if "jit_options" in _FORM_PARAMS
+                     else ("jit_params", "form_compiler_params"))
+#: Expression.eval takes the mesh first (0.9) or only the cells (0.5)
+_EVAL_TAKES_MESH = "mesh" in inspect.signature(fem.Expression.eval).parameters
+
+#: PETSc option value that switches the SNES divergence test off (-snes_divergence_tolerance):
+#: -1 up to PETSc 3.21; PETSC_UNLIMITED (-3) from 3.22 on, where -1 (PETSC_DETERMINE) means
+#: the default 1e4 and a Newton step that raises the residual 1e4-fold ends the solve
+SNES_NO_DIVERGENCE_TEST = getattr(PETSc, "UNLIMITED", -1)
 
 # dolfinx 0.5's JIT (through setuptools) reports every C compilation on the root logger at
 # INFO level and raises the root logger's level to show it: drop those records.
 logging.getLogger().addFilter(lambda record: record.levelno >= logging.WARNING)
 
 
+# ------------------------------------------------------------------ meshes ----
 def interval_mesh(comm, n_cells: int):
     """Uniform mesh of [0, 1] with ``n_cells`` cells."""
     return mesh.create_interval(comm, n_cells, [0.0, 1.0])
 
 
-def mixed_space(msh, degree_u: int, degree_mu: int):
-    """Lagrange(degree_u) x Lagrange(degree_mu) on ``msh``."""
-    cell = msh.ufl_cell()
-    Pu = ufl.FiniteElement("Lagrange", cell, degree_u)
-    Pm = ufl.FiniteElement("Lagrange", cell, degree_mu)
-    return fem.FunctionSpace(msh, ufl.MixedElement([Pu, Pm]))
-
-
-def scalar_space(msh, degree: int = 1):
-    return fem.FunctionSpace(msh, ("Lagrange", degree))
-
-
-def petsc_vec(f: fem.Function) -> PETSc.Vec:
-    """The PETSc vector of a Function."""
-    return f.vector
-
-
-def form(expr, jit_options: dict | None = None):
-    return fem.form(expr, jit_params=jit_options or {})
-
-
-def expression(expr, V=None, points: np.ndarray | None = None):
-    """A compiled expression of ``expr``, at the interpolation points of the space ``V`` or at
-    the reference ``points``."""
-    if points is None:
-        points = V.element.interpolation_points()
-    return fem.Expression(expr, points)
+def cell_name(msh) -> str:
+    """Name of the mesh's cell type ("interval", "triangle", ...)."""
+    return msh.topology.cell_type.name
 
 
 def vertex_tags(msh, points: dict[int, float]):
-    """Facet (vertex) tags of a 1-D mesh: {tag: x coordinate}."""
-    fdim = msh.topology.dim - 1
+    """Facet (vertex) tags of a 1-D mesh: {tag: x coordinate}; returns (tags, fdim)."""
+    tdim = msh.topology.dim
+    fdim = tdim - 1
+    msh.topology.create_connectivity(fdim, tdim)  # needed by locate_entities_boundary (0.9)
     idx, val = [], []
     for tag, x0 in points.items():
         f = mesh.locate_entities_boundary(msh, fdim, lambda x, x0=x0: np.isclose(x[0], x0))
@@ -69,12 +90,41 @@ def vertex_tags(msh, points: dict[int, float]):
     return mesh.meshtags(msh, fdim, idx[order], val[order]), fdim
 
 
+# ------------------------------------------------------------------ spaces ----
+def _lagrange(msh, degree: int):
+    """Scalar Lagrange element of ``degree`` on the mesh's cell (for a mixed element)."""
+    if NEW_ELEMENTS:
+        return _basix_ufl.element("Lagrange", msh.basix_cell(), degree)
+    return ufl.FiniteElement("Lagrange", msh.ufl_cell(), degree)
+
+
+def mixed_space(msh, degree_u: int, degree_mu: int):
+    """Lagrange(degree_u) x Lagrange(degree_mu) on ``msh``."""
+    Pu, Pm = _lagrange(msh, degree_u), _lagrange(msh, degree_mu)
+    if NEW_ELEMENTS:
+        return _functionspace(msh, _basix_ufl.mixed_element([Pu, Pm]))
+    return _functionspace(msh, ufl.MixedElement([Pu, Pm]))
+
+
+def scalar_space(msh, degree: int = 1, family: str = "Lagrange"):
+    """Scalar ``family``(degree) space on ``msh``."""
+    return _functionspace(msh, (family, degree))
+
+
+def tensor_space(msh, family: str, degree: int, shape: tuple[int, ...]):
+    """Tensor-valued ``family``(degree) space of value shape ``shape`` on ``msh``."""
+    if NEW_ELEMENTS:
+        return _functionspace(msh, (family, degree, tuple(shape)))
+    return fem.TensorFunctionSpace(msh, (family, degree), shape=tuple(shape))
+
+
 def sub_dofs(W, i: int, fdim: int, facets):
     """Dofs of sub-space ``i`` of ``W`` on ``facets`` (for a constant Dirichlet value)."""
     return fem.locate_dofs_topological(W.sub(i), fdim, facets)
 
 
 def zero_bc(W, i: int, dofs):
+    """Homogeneous Dirichlet condition on sub-space ``i`` of ``W`` at ``dofs``."""
     return fem.dirichletbc(PETSc.ScalarType(0.0), dofs, W.sub(i))
 
 
@@ -83,70 +133,99 @@ def constant_bc(W, i: int, dofs, value: fem.Constant):
     return fem.dirichletbc(value, dofs, W.sub(i))
 
 
+# --------------------------------------------------------- functions, forms ----
+def petsc_vec(f: fem.Function) -> PETSc.Vec:
+    """The PETSc vector of a Function (shares its memory)."""
+    v = getattr(f.x, "petsc_vec", None)
+    return v if v is not None else f.vector
+
+
+def form(expr, jit_options: dict | None = None, form_compiler_options: dict | None = None):
+    """Compiled form of a UFL form (``jit_options``/``form_compiler_options`` as in 0.9)."""
+    return fem.form(expr, **{_JIT_KW: dict(jit_options or {}),
+                             _FFCX_KW: dict(form_compiler_options or {})})
+
+
+def expression(expr, V_or_points):
+    """Compiled expression at a space's interpolation points, or at reference points (n, tdim)."""
+    element = getattr(V_or_points, "element", None)
+    if element is not None:
+        pts = element.interpolation_points
+        pts = pts() if callable(pts) else pts
+    else:
+        pts = V_or_points
+    return fem.Expression(expr, np.asarray(pts, dtype=np.float64))
+
+
+def eval_expression(expr, msh, cells) -> np.ndarray:
+    """Values of a compiled expression in ``cells`` (local indices): (n_cells, n_values)."""
+    cells = np.asarray(cells, dtype=np.int32)
+    if _EVAL_TAKES_MESH:
+        return expr.eval(msh, cells)
+    return expr.eval(cells)
+
+
+def quadrature(cell_type_name: str, degree: int) -> tuple[np.ndarray, np.ndarray]:
+    """Default basix quadrature (points (n, tdim), weights (n,)) of ``degree`` on the
+    reference cell ("interval", "triangle", ...)."""
+    import basix
+    cell = getattr(basix.CellType, cell_type_name)
+    try:
+        pts, wts = basix.make_quadrature(cell, degree)
+    except TypeError:  # an older basix that wants the rule first
+        pts, wts = basix.make_quadrature(basix.QuadratureType.Default, cell, degree)
+    return np.asarray(pts, dtype=np.float64), np.asarray(wts, dtype=np.float64)
+
+
+def quadrature_points(cell_type_name: str, degree: int) -> np.ndarray:
+    """Default basix quadrature points of ``degree`` on the reference cell, (n, tdim)."""
+    return quadrature(cell_type_name, degree)[0]
+
+
+def owned_cells(msh) -> np.ndarray:
+    """Local indices of the cells this process owns."""
+    n = msh.topology.index_map(msh.topology.dim).size_local
+    return np.arange(n, dtype=np.int32)
+
+
+# -------------------------------------------------------------------- output ----
 def xdmf_file(comm, path: str):
+    """An XDMF file opened for writing (write_mesh, then write_function of P1 functions)."""
     return io.XDMFFile(comm, path, "w")
 
 
+# ---------------------------------------------------------------- assembly ----
 def assemble_scalar(comm, compiled_form) -> float:
     """Global value of a compiled 0-form."""
     from mpi4py import MPI
     return comm.allreduce(fem.assemble_scalar(compiled_form), op=MPI.SUM)
 
 
-# ---------------------------------------------------------- PETSc assembly ----
-def create_vector(compiled_form) -> PETSc.Vec:
-    """A PETSc vector for the residual ``compiled_form``."""
-    return fem.petsc.create_vector(compiled_form)
+def create_vector(form) -> PETSc.Vec:
+    """A PETSc vector with the layout of a compiled linear form."""
+    return _fem_petsc.create_vector(form)
 
 
-def create_matrix(compiled_form) -> PETSc.Mat:
-    """A PETSc matrix for the Jacobian ``compiled_form``."""
-    return fem.petsc.create_matrix(compiled_form)
+def create_matrix(form) -> PETSc.Mat:
+    """A PETSc matrix with the sparsity of a compiled bilinear form."""
+    return _fem_petsc.create_matrix(form)
 
 
-def assemble_vector(b: PETSc.Vec, compiled_form) -> None:
-    """Add the assembled ``compiled_form`` into ``b`` (local part, before ghost update)."""
-    fem.petsc.assemble_vector(b, compiled_form)
+def assemble_vector(b: PETSc.Vec, form) -> PETSc.Vec:
+    """Add the local contributions of a linear form to ``b`` (not zeroed, ghosts not summed)."""
+    return _fem_petsc.assemble_vector(b, form)
 
 
-def assemble_matrix(A: PETSc.Mat, compiled_form, bcs) -> None:
-    """Assemble ``compiled_form`` into ``A`` with Dirichlet rows/columns of ``bcs`` (no
-    final ``A.assemble()``)."""
-    fem.petsc.assemble_matrix(A, compiled_form, bcs=bcs)
+def assemble_matrix(A: PETSc.Mat, form, bcs) -> PETSc.Mat:
+    """Assemble a bilinear form into ``A`` with Dirichlet rows/columns (call A.assemble())."""
+    return _fem_petsc.assemble_matrix(A, form, bcs)
 
 
 def apply_lifting(b: PETSc.Vec, forms, bcs, x0, alpha: float) -> None:
-    """Lifting of the Dirichlet conditions ``bcs`` (one list per form) into ``b``."""
-    fem.petsc.apply_lifting(b, forms, bcs, x0, alpha)
+    """b -= alpha A_j (g_j - x0_j) for the bilinear forms ``forms`` (lifting of the bcs)."""
+    _fem_petsc.apply_lifting(b, forms, bcs, x0, alpha)
 
 
-def set_bc(b: PETSc.Vec, bcs, x0=None, alpha: float = 1.0) -> None:
-    """Dirichlet values (``alpha (g - x0)``) into ``b``."""
-    if x0 is None:
-        fem.petsc.set_bc(b, bcs)
-    else:
-        fem.petsc.set_bc(b, bcs, x0, alpha)
-
-
-# ------------------------------------------------------------- expressions ----
-def quadrature(cell_type_name: str, degree: int) -> tuple[np.ndarray, np.ndarray]:
-    """(points, weights) of the default quadrature of ``degree`` on a reference cell
-    ("interval", "triangle", ...)."""
-    import basix
-    return basix.make_quadrature(getattr(basix.CellType, cell_type_name), degree)
-
-
-def quadrature_points(cell_type_name: str, degree: int) -> np.ndarray:
-    """Reference points of the default quadrature of ``degree`` on a cell."""
-    return quadrature(cell_type_name, degree)[0]
-
-
-def eval_expression(expr, msh, cells: np.ndarray) -> np.ndarray:
-    """Values of the compiled expression ``expr`` on ``cells`` of ``msh``."""
-    return expr.eval(cells)
-
-
-def owned_cells(msh) -> np.ndarray:
-    """Indices of the cells this process owns."""
-    n = msh.topology.index_map(msh.topology.dim).size_local
-    return np.arange(n, dtype=np.int32)
+def set_bc(b: PETSc.Vec, bcs, x0: PETSc.Vec | None = None, alpha: float = 1.0) -> None:
+    """b = alpha (g - x0) at the Dirichlet dofs (b = g without ``x0``)."""
+    _fem_petsc.set_bc(b, bcs, x0, alpha)

@@ -48,15 +48,15 @@ class EquilibriumStress:
     def __init__(self, prob, comm, quadrature_degree: int):
         u, _ = ufl.split(prob.w)
         msh = prob.msh
-        cell = msh.ufl_cell().cellname()
+        cell = compat.cell_name(msh)
         self.pts, self.wts = compat.quadrature(cell, quadrature_degree)
         rate = prob.geom.stress_rate(u, prob.c)
         self.rate = constant_value(rate)    # the slab: sigma_1 is uniform
-        self.expr = None if self.rate is not None else compat.expression(rate, points=self.pts)
+        self.expr = None if self.rate is not None else compat.expression(rate, self.pts)
         self.msh = msh
         self.cells = compat.owned_cells(msh)
         x = ufl.SpatialCoordinate(msh)[0]
-        ends = compat.expression(x, points=np.array([[0.0], [1.0]]))
+        ends = compat.expression(x, np.array([[0.0], [1.0]]))
         xe = compat.eval_expression(ends, msh, self.cells).reshape(len(self.cells), 2)
         self.h = np.abs(xe[:, 1] - xe[:, 0])           # |det J| of the affine cell
         self.comm = comm

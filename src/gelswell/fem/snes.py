@@ -22,7 +22,7 @@ DEFAULT_PETSC_OPTIONS = {
     # Full Newton steps: near the swelling front the first iterate may raise the residual a
     # lot before converging quadratically; a norm-decrease line search rejects those steps.
     "snes_linesearch_type": "basic",
-    "snes_divergence_tolerance": -1,
+    "snes_divergence_tolerance": compat.SNES_NO_DIVERGENCE_TEST,
     "ksp_type": "preonly",
     "pc_type": "lu",
     "pc_factor_mat_solver_type": "mumps",
@@ -69,8 +69,8 @@ class DomainGuard:
         u, _ = ufl.split(prob.w_trial)
         J = ufl.det(prob.geom.F(u))
         msh = prob.W.mesh
-        pts = compat.quadrature_points(msh.ufl_cell().cellname(), quadrature_degree)
-        self.expr = compat.expression(J, points=pts)
+        pts = compat.quadrature_points(compat.cell_name(msh), quadrature_degree)
+        self.expr = compat.expression(J, pts)
         self.msh = msh
         self.cells = compat.owned_cells(msh)
         self.trial = prob.w_trial

@@ -297,12 +297,12 @@ def _validate_series(time_s, stretch, n_params: int) -> tuple[np.ndarray, np.nda
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(lam))):
         raise ParameterError("the times and stretches must be finite numbers.")
     if np.any(t < 0):
-        raise ParameterError(f"time {t[t < 0][0]!r} s is negative: times must be >= 0.")
+        raise ParameterError(f"time {float(t[t < 0][0])!r} s is negative: times must be >= 0.")
     d = np.diff(t)
     if np.any(d < 0):
         i = int(np.nonzero(d < 0)[0][0])
-        raise ParameterError(f"the times are not sorted: {t[i + 1]!r} s comes after "
-                             f"{t[i]!r} s (data point {i + 2}).")
+        raise ParameterError(f"the times are not sorted: {float(t[i + 1])!r} s comes after "
+                             f"{float(t[i])!r} s (data point {i + 2}).")
     if not t[-1] > 0:
         raise ParameterError("all times are zero: the fit needs times after the start.")
     if np.any(lam <= 0):
@@ -418,13 +418,13 @@ def _number(p: Path, lineno: int, col: str, field_text: str) -> float:
 def _check_times(p: Path, t_arr: np.ndarray) -> None:
     if np.any(t_arr < 0):
         i = int(np.nonzero(t_arr < 0)[0][0])
-        raise ParameterError(f"{str(p)!r}: time_s = {t_arr[i]!r} in data row {i + 1} is "
+        raise ParameterError(f"{str(p)!r}: time_s = {float(t_arr[i])!r} in data row {i + 1} is "
                              "negative; times must be >= 0.")
     d = np.diff(t_arr)
     if np.any(d < 0):
         i = int(np.nonzero(d < 0)[0][0])
         raise ParameterError(f"{str(p)!r}: the times are not sorted (data row {i + 2} has "
-                             f"time_s = {t_arr[i + 1]!r} after {t_arr[i]!r}).")
+                             f"time_s = {float(t_arr[i + 1])!r} after {float(t_arr[i])!r}).")
 
 
 def _reference_radius(summ: Path) -> dict[str, Any]:

@@ -146,10 +146,10 @@ def _check_point(c: Curve, i: int) -> None:
     t, y = c.time_s, c.size
     col = c.time_column
     if not math.isfinite(t[i]):
-        raise ParameterError(f"{c.where(i)}, column {col}: the time {t[i]!r} is not a "
+        raise ParameterError(f"{c.where(i)}, column {col}: the time {float(t[i])!r} is not a "
                              "finite number.")
     if not math.isfinite(y[i]):
-        raise ParameterError(f"{c.where(i)}, column {c.size_column}: {y[i]!r} is not a "
+        raise ParameterError(f"{c.where(i)}, column {c.size_column}: {float(y[i])!r} is not a "
                              "finite number.")
     if t[i] < 0:
         raise ParameterError(f"{c.where(i)}, column {col}: the time {_num(t[i], c)} is "
@@ -158,7 +158,7 @@ def _check_point(c: Curve, i: int) -> None:
         raise ParameterError(f"{c.where(i)}, column {col}: the time {_num(t[i], c)} comes "
                              f"after {_num(t[i - 1], c)}; the times must not decrease.")
     if not y[i] > 0:
-        raise ParameterError(f"{c.where(i)}, column {c.size_column}: {y[i]!r} is not "
+        raise ParameterError(f"{c.where(i)}, column {c.size_column}: {float(y[i])!r} is not "
                              "allowed, a diameter must be positive.")
 
 
@@ -168,16 +168,16 @@ def _check_no_shrinking(c: Curve) -> None:
         bad = np.nonzero(y < 1.0)[0]
         if bad.size:
             i = int(bad[0])
-            raise ParameterError(f"{c.where(i)}, column diameter_ratio: {y[i]!r} is below 1, "
-                                 "but d/d0 of a swelling bead cannot be below 1 (d0 is its "
-                                 "diameter at t = 0).")
+            raise ParameterError(f"{c.where(i)}, column diameter_ratio: {float(y[i])!r} is "
+                                 "below 1, but d/d0 of a swelling bead cannot be below 1 (d0 is "
+                                 "its diameter at t = 0).")
     elif c.reference == "first":
         bad = np.nonzero(y < y[0])[0]
         if bad.size:
             i = int(bad[0])
-            raise ParameterError(f"{c.where(i)}, column diameter_mm: {y[i]!r} mm is below the "
-                                 f"first diameter {y[0]!r} mm, but a swelling bead cannot "
-                                 "shrink.")
+            raise ParameterError(f"{c.where(i)}, column diameter_mm: {float(y[i])!r} mm is "
+                                 f"below the first diameter {float(y[0])!r} mm, but a swelling "
+                                 "bead cannot shrink.")
 
 
 def _num(t_s: float, c: Curve) -> str:

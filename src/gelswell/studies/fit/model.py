@@ -203,7 +203,7 @@ def _prepare_curve(c: Curve, base: Parameters, keys: list[FitKey],
         bad = np.nonzero(y < 1.0)[0]
         if bad.size:
             i = int(bad[0])
-            raise ParameterError(f"{c.where(i)}, column diameter_mm: {c.size[i]!r} mm is "
+            raise ParameterError(f"{c.where(i)}, column diameter_mm: {float(c.size[i])!r} mm is "
                                  f"below the dry diameter 2 geometry.a = {2e3 * a:g} mm.")
     mask = c.fitted_mask
     t_fit = c.time_s[mask]
