@@ -1,14 +1,14 @@
 # gelswell: the commands the README gives.
 #   make paper   set up, then reproduce the paper's figures into results/paper/
 #   make test    set up, then ruff and the test suite (serial, then the MPI tests under mpirun -n 2)
-#   make test-debian13  the same tests on Debian 13 (dolfinx 0.9), in a cached chroot
+#   make test-debian13  the test suite (make check) on Debian 13 (dolfinx 0.9), in a cached chroot
 SHELL := /bin/bash
 PY := .venv/bin/python
 DEBS := python3-dolfinx-real python3-scipy python3-matplotlib python3-meshio python3-pytest \
         python3-tqdm python3-venv python3-pip python3-setuptools
 MPIRUN := mpirun --allow-run-as-root --oversubscribe -n 2
 
-.PHONY: setup lint test test-debian13 paper bench clean
+.PHONY: setup lint check test test-debian13 paper bench clean
 
 # Idempotent: installs Debian's packages only when something is missing, then the venv.
 setup: .venv/.stamp
@@ -22,16 +22,23 @@ setup: .venv/.stamp
 	fi
 	test -x $(PY) || /usr/bin/python3 -m venv --system-site-packages .venv
 	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
-	$(PY) -m pip install -q "ruff>=0.5"
 	$(PY) -c "import dolfinx, gelswell; print('gelswell', gelswell.__version__, 'with dolfinx', dolfinx.__version__)"
 	touch $@
 
-lint: setup
-	.venv/bin/ruff check src tests benchmarks demos
+# ruff from PyPI, into the venv (the style and complexity rules of pyproject.toml)
+.venv/.ruff-stamp: .venv/.stamp
+	$(PY) -m pip install -q "ruff>=0.5"
+	touch $@
 
-test: lint
+lint: .venv/.ruff-stamp
+	.venv/bin/ruff check src tests benchmarks demos scripts
+
+# the test suite alone: serial, then the MPI tests under mpirun -n 2
+check: setup
 	$(PY) -m pytest -q tests
 	$(MPIRUN) $(PY) -m pytest -q -m mpi -p no:cacheprovider tests
+
+test: lint check
 
 # scripts/debian13.sh: needs root; builds or reuses the chroot in $GELSWELL_DEBIAN13_ROOT
 # (default /var/cache/gelswell/debian13-chroot), outside the project, and runs make test in it.

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Run gelswell's test suite on Debian 13 ("trixie", dolfinx 0.9) in a chroot, from a Debian host.
 #
-#   bash scripts/debian13.sh                 (or: make test-debian13): make test on Debian 13
+#   bash scripts/debian13.sh                 (or: make test-debian13): make check (the test suite) on Debian 13
 #   bash scripts/debian13.sh CMD [ARG...]    make setup, then CMD in the project's copy, e.g.
 #        bash scripts/debian13.sh .venv/bin/gelswell run --preset free --quiet --out /work/out/free
 #        (/work/out inside is $GELSWELL_DEBIAN13_ROOT/work/out outside; it is kept between runs)
@@ -11,7 +11,7 @@
 # rebuilt when it is missing, half-built (no stamp: the stamp is written only after a complete
 # install that imports dolfinx) or broken (python3 or dolfinx no longer start in it).
 # Each run copies the project afresh into /work/gelswell inside the chroot (the files git
-# knows, tracked or untracked-but-not-ignored; no .venv, no results) and runs `make test`
+# knows, tracked or untracked-but-not-ignored; no .venv, no results) and runs `make check`
 # there: `make setup` makes .venv from the chroot's /usr/bin/python3 with
 # --system-site-packages, then come the serial pytest and the MPI pytest under mpirun -n 2.
 # /proc, /sys, /dev, /dev/pts and /dev/shm are mounted inside while it runs and unmounted
@@ -212,12 +212,12 @@ say "testing with $(in_chroot /usr/bin/python3 -c \
 (Debian $(cat "$ROOT/etc/debian_version"))"
 rc=0
 if [ $# -eq 0 ]; then
-  in_chroot /bin/sh -c "cd $INNER && make test" || rc=$?
+  in_chroot /bin/sh -c "cd $INNER && make check" || rc=$?
 else
   mkdir -p "$ROOT/work/out"
   # shellcheck disable=SC2016
   in_chroot /bin/sh -c 'cd "$0" && make -s setup >/dev/null && exec "$@"' "$INNER" "$@" || rc=$?
 fi
-say "chroot ready in $((T1 - T0)) s; copy, set-up and ${1:-make test} took $((SECONDS - T1)) s;" \
+say "chroot ready in $((T1 - T0)) s; copy, set-up and ${1:-make check} took $((SECONDS - T1)) s;" \
     "exit status $rc"
 exit "$rc"

@@ -49,6 +49,13 @@ def ref_equilibrium_residual(lam, n, alpha, chi0, chi1, law, g_m, h_over_a):
             + ref_membrane_pressure(lam, law, g_m, h_over_a))
 
 
+def reference_rtol() -> float:
+    """Tolerance against the outputs of 0.2.0 (tests/data/reference-0.2.0/README.md): 1e-12
+    with the dolfinx that wrote them (0.5.x), 1e-10 with another one (other round-off)."""
+    import dolfinx
+    return 1e-12 if dolfinx.__version__.startswith("0.5.") else 1e-10
+
+
 def central_diff(f, x, h):
     """Fourth-order central difference f'(x) (error O(h^4))."""
     return (-f(x + 2 * h) + 8 * f(x + h) - 8 * f(x - h) + f(x - 2 * h)) / (12 * h)

@@ -168,6 +168,8 @@ def test_table_numbers_match_0_2_0(paper_dir):
     by ``gelswell paper --quick`` before the code was restructured)."""
     import csv
     from pathlib import Path
+
+    from conftest import reference_rtol
     ref_path = Path(__file__).parent / "data" / "reference-0.2.0" / "paper_table.csv"
 
     def rows(path):
@@ -185,6 +187,18 @@ def test_table_numbers_match_0_2_0(paper_dir):
             if r[col] in ("", "nan"):
                 assert new[key][col] == r[col], (key, col)
                 continue
-            rel = 1e-12 if col == "paper" else from_profiles.get(key, 1e-12)
-            assert float(new[key][col]) == pytest.approx(float(r[col]), rel=rel, abs=1e-300), \
-                (key, col)
+            rel = 1e-12 if col == "paper" else from_profiles.get(key, reference_rtol())
+            if key.startswith("tf_") and reference_rtol() > 1e-12:
+                # least-squares fits of the Tanaka-Fillmore model amplify round-off (serial
+                # against mpirun -n 2 they differ by 2.3e-8 too): another dolfinx, 1e-7
+                rel = 1e-7
+            x, x_ref = float(new[key][col]), float(r[col])
+            if col == "rel_diff":
+                # (computed - paper) / |paper|: a relative change rel of the computed value
+                # moves it by rel (1 + rel_diff) in absolute terms
+                assert abs(x - x_ref) <= 2 * rel * (1 + abs(x_ref)), (key, col)
+            else:
+                # quantities that are themselves round-off-sized differences (a transient's
+                # distance to its root, ~1e-9): another dolfinx moves them by ~1e-13 absolute
+                tiny = 1e-10 if reference_rtol() > 1e-12 else 1e-300
+                assert x == pytest.approx(x_ref, rel=rel, abs=tiny), (key, col)

@@ -1,9 +1,10 @@
 """Outputs are unchanged against version 0.2.0 (reference files in tests/data/reference-0.2.0).
 
 The references were written by ``gelswell run --preset P --quiet`` (20 h, defaults) and
-``gelswell paper --quick`` of version 0.2.0, before the code was restructured.  Every number of
-``history.csv`` and of ``summary.json`` (except wall times) must agree to 1e-12 relative; the
-``paper_table.csv`` numbers are compared in tests/test_paper.py.
+``gelswell paper --quick`` of version 0.2.0 with dolfinx 0.5.2, before the code was
+restructured.  Every number of ``history.csv`` and of ``summary.json`` (except wall times)
+must agree to 1e-12 relative (1e-10 under another dolfinx version, whose round-off differs);
+the ``paper_table.csv`` numbers are compared in tests/test_paper.py.
 """
 from __future__ import annotations
 
@@ -13,13 +14,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import reference_rtol
 
 from gelswell.cli import main
 from gelswell.model.presets import PAPER_CASES
 from gelswell.results import read_history_csv
 
 REF = Path(__file__).parent / "data" / "reference-0.2.0"
-RTOL = 1e-12
+
+
+RTOL = reference_rtol()
 #: summary entries that are measurements of the machine, not results
 VOLATILE = {"wall_s"}
 
