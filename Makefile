@@ -40,6 +40,7 @@ bench: setup
 	$(PY) benchmarks/bench_fd.py
 	$(PY) benchmarks/cross_fem_fd.py
 	$(PY) benchmarks/bench_sweep.py
+	$(PY) benchmarks/work_precision.py
 
 clean:
 	rm -rf .venv results src/*.egg-info

@@ -1,0 +1,269 @@
+"""Work-precision: wall time against the worst error of the surface stretch, FEM / FD / peer BDF.
+
+    PYTHONPATH=src .venv/bin/python benchmarks/work_precision.py [--quick] [--json out.json]
+
+For the three paper cases, 15 h (paper time scale).  Error: the largest relative error of the
+surface stretch at 0.5, 1, 2, 5, 10, 15 h against a reference 4x finer in space and time than
+the finest FEM setting shown (FEM, n_elements x4 and n_steps x4), cross-checked against the FD
+solver at high resolution.  Methods: the FEM (MUMPS LU, the default), the same FEM with PETSc's
+own LU (``petsc_options={"pc_factor_mat_solver_type": "petsc"}``), the FD solver and the
+peer (benchmarks/peer_bdf.py).  Every refinement of the step count keeps the time grid's growth
+rate of the default grid (240 steps, first step 1e-8), as benchmarks/bench_fem.py does.
+Wall time: in-process, after one warm-up run per solver and preset (so the FEM's JIT compile is
+not counted), best of 3.  The ratios at matched error come from piecewise-linear interpolation
+of log(wall) against log(error) along each method's Pareto front (outside the measured
+range the cheapest (dearest) setting's time is given as a bound, ``<=`` (``>``), and so is
+the ratio).
+The error is that of what a user gets: ``SwellingResult.stretch_at`` (linear interpolation
+between the stored steps) for FEM and FD, BDF's dense output for the peer.  A second column
+gives FEM's and FD's worst error at their own step times in 0.5-15 h (reference: a cubic
+spline through the reference's steps), i.e. without the interpolation.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import make_interp_spline
+
+from gelswell import simulate
+from gelswell.api import end_tau
+from gelswell.model.presets import preset
+from gelswell.stepping import growth_rate
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import peer_bdf  # noqa: E402
+
+HOURS = np.array([0.5, 1, 2, 5, 10, 15])
+CASES = ("free", "membrane-1.14MPa", "membrane-2.24MPa")
+FEM_SET = [(30, 60), (60, 120), (120, 240), (240, 480)]     # (n_elements, n_steps)
+FD_SET = [(50, 60), (100, 120), (200, 240), (400, 480)]     # (n_points, n_steps)
+PEER_SET = [(50, 1e-4), (100, 1e-4), (100, 1e-5), (200, 1e-5), (200, 1e-6),
+            (400, 1e-6)]                                     # (cells, rtol)
+TARGETS = (1e-4, 1e-3)
+FIGURE = Path(__file__).resolve().parents[1] / "docs" / "figures" / "work_precision.png"
+
+
+def steps(p, n_steps):
+    """Parameters with ``n_steps`` steps on the default grid's growth rate (15 h)."""
+    tau_end, _ = end_tau(p, hours=15)
+    c = growth_rate(tau_end, 240, 1e-8)
+    first = tau_end * math.expm1(c / n_steps) / math.expm1(c)
+    return p.with_values({"numerics.n_steps": n_steps, "numerics.first_step": first})
+
+
+def history(res):
+    """(stretch at HOURS by the result's linear interpolation, (time_s, stretch) at the steps)."""
+    keep = ("steps", "newton_iterations", "cutbacks", "rejected")
+    stats = {k: res.stats[k] for k in keep if k in res.stats}
+    return (res.stretch_at(HOURS * 3600.0), (np.asarray(res.time_s), np.asarray(res.stretch)),
+            stats)
+
+
+def fem_run(p, m, n, lu="mumps"):
+    # the LU package always explicit: PETSc options persist between runs of one process
+    q = steps(p, n).with_values({"numerics.n_elements": m})
+    return history(simulate(q, solver="fem", hours=15, xdmf=False,
+                            petsc_options={"pc_factor_mat_solver_type": lu}))
+
+
+def fem_petsc_lu(p, m, n):
+    return fem_run(p, m, n, lu="petsc")
+
+
+def fd_run(p, m, n):
+    return history(simulate(steps(p, n), solver="fd", hours=15, n_points=m))
+
+
+def peer_run(p, cells, rtol):
+    r = peer_bdf.solve(p, HOURS, rtol=rtol, n_cells=cells)
+    return r.stretch, None, {"nfev": r.nfev, "njev": r.njev, "nlu": r.nlu}
+
+
+def step_error(hist, spline):
+    """Worst relative error at the run's own step times in 0.5-15 h (reference: a cubic
+    spline through the reference's steps), i.e. without the linear interpolation."""
+    if hist is None:
+        return math.nan
+    t, lam = hist
+    sel = (t >= 0.5 * 3600.0 * (1 - 1e-9)) & (t <= 15 * 3600.0 * (1 + 1e-9))
+    ref = spline(t[sel])
+    return float(np.max(np.abs(lam[sel] - ref) / ref))
+
+
+RUNNERS = {"FEM": (fem_run, FEM_SET), "FEM-petscLU": (fem_petsc_lu, FEM_SET),
+           "FD": (fd_run, FD_SET), "peer": (peer_run, PEER_SET)}
+
+
+def best_of(fn, repeats):
+    best, out = math.inf, None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def at_error(points, target):
+    """Wall time at ``target`` error on the log-log Pareto front: (wall, kind), kind "=" when
+    interpolated, "<=" when even the cheapest setting is more accurate (its wall time is an
+    upper bound), ">" when no setting reaches the target (the dearest one's wall time is a
+    lower bound)."""
+    pts = sorted((e, w) for e, w in points if np.isfinite(e) and e > 0)
+    front = []
+    for e, w in pts:                        # increasing error: keep strictly falling wall time
+        if not front or w < front[-1][1]:
+            front.append((e, w))
+    if not front:
+        return math.nan, "?"
+    if target >= front[-1][0]:
+        return front[-1][1], "<="
+    if target < front[0][0]:
+        return front[0][1], ">"
+    le = np.log([e for e, _ in front])
+    lw = np.log([w for _, w in front])
+    return float(np.exp(np.interp(math.log(target), le, lw))), "="
+
+
+def ratio(a, b) -> str:
+    """a/b with its bound: a = (wall, kind) of the numerator, b of the denominator."""
+    (va, ka), (vb, kb) = a, b
+    r = f"{va / vb:.2f}"
+    if ka == "=" and kb == "=":
+        return r
+    if ka in ("=", ">") and kb in ("=", "<="):
+        return ">=" + r
+    if ka in ("=", "<=") and kb in ("=", ">"):
+        return "<=" + r
+    return "?"
+
+
+def reference(p, quick):
+    k = 2 if quick else 4
+    m, n = FEM_SET[-1]
+    t0 = time.perf_counter()
+    ref, (t, lam), _ = fem_run(p, k * m, k * n)
+    t_ref = time.perf_counter() - t0
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    spline = make_interp_spline(t[keep], lam[keep], k=3)
+    fd, _, _ = fd_run(p, 2 * k * FD_SET[-1][0], k * n)
+    cross = float(np.max(np.abs(fd - ref) / ref))
+    return ref, spline, cross, t_ref, (k * m, k * n, 2 * k * FD_SET[-1][0])
+
+
+def measure(quick, repeats):
+    rows = []
+    for name in CASES:
+        p = preset(name)
+        ref, spline, cross, t_ref, rs = reference(p, quick)
+        print(f"# {name}: reference FEM {rs[0]} cells / {rs[1]} steps ({t_ref:.1f} s), "
+              f"FD {rs[2]} points / {rs[1]} steps differs by {cross:.2e}", flush=True)
+        for method, (fn, settings) in RUNNERS.items():
+            fn(p, *settings[0])                           # warm-up (JIT, caches)
+            for s in settings:
+                try:
+                    wall, (lam, hist, stats) = best_of(lambda: fn(p, *s), repeats)
+                    err = float(np.max(np.abs(lam - ref) / ref))
+                    err_steps = step_error(hist, spline)
+                except Exception as exc:  # a coarse setting that fails is a data point too
+                    print(f"#   {method} {s} failed: {exc}", flush=True)
+                    wall, err, err_steps, stats = math.nan, math.nan, math.nan, {}
+                rows.append({"preset": name, "method": method, "setting": list(s),
+                             "wall_s": wall, "error": err, "error_at_steps": err_steps,
+                             "reference_cross_fd": cross, "stats": stats})
+                print(f"#   {method} {s}: {wall:.3f} s, {err:.2e} ({err_steps:.2e} at steps) "
+                      f"{stats}", flush=True)
+    return rows
+
+
+def ratio_table(rows):
+    others = [m for m in RUNNERS if m != "peer"]
+    print("| preset | target error | " + " | ".join(f"{m} s" for m in RUNNERS) + " | "
+          + " | ".join(f"{m}/peer" for m in others) + " |")
+    print("|---|---|" + "---|" * (len(RUNNERS) + len(others)))
+    for name in CASES:
+        for tgt in TARGETS:
+            w = {}
+            for method in RUNNERS:
+                pts = [(r["error"], r["wall_s"]) for r in rows
+                       if r["preset"] == name and r["method"] == method]
+                w[method] = at_error(pts, tgt)
+            cell = [("" if k == "=" else k) + f"{v:.3f}" for v, k in w.values()]
+            rat = [ratio(w[m], w["peer"]) for m in others]
+            print(f"| {name} | {tgt:.0e} | " + " | ".join(cell + rat) + " |")
+
+
+def plain_table(rows):
+    print("| preset | method | setting | wall s (best of 3) | worst rel. error at the six "
+          "times | worst rel. error at own steps 0.5-15 h |")
+    print("|---|---|---|---|---|---|")
+    label = {"FEM": "cells {} / steps {}", "FEM-petscLU": "cells {} / steps {}",
+             "FD": "points {} / steps {}", "peer": "cells {} / rtol {:g}"}
+    for r in rows:
+        s = label[r["method"]].format(*r["setting"])
+        es = "(dense output)" if r["method"] == "peer" else f"{r['error_at_steps']:.2e}"
+        print(f"| {r['preset']} | {r['method']} | {s} | {r['wall_s']:.3f} | {r['error']:.2e} | "
+              f"{es} |")
+
+
+def figure(rows, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharey=True)
+    style = {"FEM": ("o", "C0"), "FEM-petscLU": ("D", "C3"), "FD": ("s", "C1"),
+             "peer": ("^", "C2")}
+    for ax, name in zip(axes, CASES):
+        for method in RUNNERS:
+            pts = sorted((r["error"], r["wall_s"]) for r in rows
+                         if r["preset"] == name and r["method"] == method
+                         and np.isfinite(r["error"]) and r["error"] > 0)
+            if not pts:
+                continue
+            front = [pts[0]]
+            for e, w in pts[1:]:
+                if w < front[-1][1]:
+                    front.append((e, w))
+            mk, col = style[method]
+            ax.loglog(*zip(*pts), mk, color=col, mfc="none")
+            ax.loglog(*zip(*front), mk + "-", color=col, label=method + " (line: Pareto front)")
+        for tgt in TARGETS:
+            ax.axvline(tgt, color="0.8", lw=0.8)
+        ax.set_title(name)
+        ax.set_xlabel("worst rel. error of the surface stretch, 0.5-15 h")
+        ax.grid(True, which="both", lw=0.3)
+    axes[0].set_ylabel("wall time, s (best of 3)")
+    axes[0].legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    print(f"figure: {path}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="reference 2x finer, 1 repeat")
+    ap.add_argument("--json", type=Path, help="also write the rows as JSON")
+    ap.add_argument("--figure", type=Path, default=FIGURE)
+    ap.add_argument("--from-json", type=Path, help="tables and figure from a saved run")
+    args = ap.parse_args(argv)
+    if args.from_json:
+        rows = json.loads(args.from_json.read_text())
+    else:
+        rows = measure(args.quick, 1 if args.quick else 3)
+    if args.json and not args.from_json:
+        args.json.write_text(json.dumps(rows, indent=1))
+    print()
+    ratio_table(rows)
+    print()
+    plain_table(rows)
+    figure(rows, args.figure)
+
+
+if __name__ == "__main__":
+    main()
