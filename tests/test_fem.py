@@ -155,3 +155,17 @@ def test_time_scales_map_the_same_solution():
     assert np.isclose(a.time_s[-1], tau_end * a2 / D_inf)
     assert np.isclose(b.time_s[-1], tau_end * a2 / params.material.D0)
     assert a.time_scale == "paper" and b.time_scale == "physical"
+
+
+def test_petsc_options_of_one_run_do_not_leak_into_the_next():
+    from petsc4py import PETSc
+
+    from gelswell.fem.snes import OPTIONS_PREFIX
+    p = preset("free").with_values({"numerics.n_elements": 30, "numerics.n_steps": 30})
+    tau, spt = end_tau(p, hours=0.5)
+    solve(p, tau, seconds_per_tau=spt, xdmf=False,
+          petsc_options={"pc_factor_mat_solver_type": "petsc",
+                         "pc_factor_mat_ordering_type": "natural"})
+    opts = PETSc.Options()
+    assert opts.getString(OPTIONS_PREFIX + "pc_factor_mat_solver_type") == "mumps"
+    assert not opts.hasName(OPTIONS_PREFIX + "pc_factor_mat_ordering_type")

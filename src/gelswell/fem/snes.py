@@ -100,14 +100,25 @@ class DomainGuard:
             y.scale(alpha)
 
 
-def set_default_options(prefix: str, defaults: dict, overrides: dict | None) -> None:
-    """Put ``defaults`` into PETSc's options database unless already set, then ``overrides``."""
+def set_default_options(prefix: str, defaults: dict, overrides: dict | None):
+    """Put ``defaults`` into PETSc's options database unless already set, then ``overrides``;
+    returns a function that takes the overrides out again (restoring what was there), so that
+    the options of one run do not leak into the next run of the same process."""
     opts = PETSc.Options()
     for k, v in defaults.items():
         if not opts.hasName(prefix + k):
             opts[prefix + k] = v
+    before = {}
     for k, v in (overrides or {}).items():
+        before[k] = opts.getString(prefix + k) if opts.hasName(prefix + k) else None
         opts[prefix + k] = v
+
+    def restore() -> None:
+        for k, old in before.items():
+            opts.delValue(prefix + k)
+            if old is not None:
+                opts[prefix + k] = old
+    return restore
 
 
 def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None):
@@ -117,13 +128,14 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None):
     A = compat.create_matrix(problem.a)
     snes = PETSc.SNES().create(comm)
     snes.setOptionsPrefix(OPTIONS_PREFIX)
-    set_default_options(OPTIONS_PREFIX, DEFAULT_PETSC_OPTIONS, petsc_options)
+    restore = set_default_options(OPTIONS_PREFIX, DEFAULT_PETSC_OPTIONS, petsc_options)
     snes.setFunction(problem.F, b)
     snes.setJacobian(problem.J, A)
     # stol = 0: a step shortened by the domain guard must not count as convergence
     snes.setTolerances(rtol=numerics.snes_rtol, atol=numerics.snes_atol, stol=0.0,
                        max_it=numerics.snes_max_it)
     snes.setFromOptions()
+    restore()   # the run's own options are read; the next run starts from the defaults
     J0 = prob.J0
     guard = DomainGuard(prob, 1.0 + GUARD_FRACTION * (J0 - 1.0), comm, numerics.quadrature_degree)
     snes.setLineSearchPreCheck(guard)
