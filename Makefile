@@ -8,7 +8,7 @@ DEBS := python3-dolfinx-real python3-scipy python3-matplotlib python3-meshio pyt
         python3-tqdm python3-venv python3-pip python3-setuptools
 MPIRUN := mpirun --allow-run-as-root --oversubscribe -n 2
 
-.PHONY: setup lint check test test-debian13 paper bench clean
+.PHONY: setup lint check test test-debian13 compare-debian13 paper bench clean
 
 # Idempotent: installs Debian's packages only when something is missing, then the venv.
 setup: .venv/.stamp
@@ -44,6 +44,10 @@ test: lint check
 # (default /var/cache/gelswell/debian13-chroot), outside the project, and runs make test in it.
 test-debian13:
 	bash scripts/debian13.sh
+
+# the paper presets on both dolfinx versions, histories compared to 1e-10
+compare-debian13: setup
+	bash scripts/compare_debian13.sh
 
 paper: setup
 	.venv/bin/gelswell paper --out results/paper
