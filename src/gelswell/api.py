@@ -8,12 +8,16 @@
 from __future__ import annotations
 
 import importlib
+import math
+import sys
 from pathlib import Path
 
-from gelswell.errors import ParameterError
-from gelswell.model import timescale
-from gelswell.model.parameters import Parameters
-from gelswell.results import SwellingResult
+from gelswell.errors import ParameterError, SolverFailure
+from gelswell.model import equilibrium, timescale
+from gelswell.model.parameters import Numerics, Parameters
+from gelswell.mpi import is_root
+from gelswell.results import SwellingResult, outdir
+from gelswell.stepping import ringing_amplitude
 
 #: solver name -> module implementing ``solve(params, tau_end, *, seconds_per_tau, ...)``
 SOLVERS = {"fem": "gelswell.fem.solver", "fd": "gelswell.reduced.fd"}
@@ -26,14 +30,65 @@ def end_tau(params: Parameters, *, t_end: float | None = None, hours: float | No
     if sum(given) > 1:
         raise ParameterError("give only one of t_end (s), hours and tau_end.")
     spt = timescale.time_unit_s(params)
+    if hours is not None:
+        if not (isinstance(hours, (int, float)) and math.isfinite(hours) and hours > 0):
+            raise ParameterError(f"the end time {hours!r} h is not allowed: it must be a "
+                                 "positive, finite number of hours.")
+        t_end = 3600.0 * hours
     if tau_end is None:
-        seconds = t_end if t_end is not None else 3600.0 * (20.0 if hours is None else hours)
-        if not seconds > 0:
-            raise ParameterError(f"the end time {seconds!r} s is not allowed: it must be positive.")
+        seconds = t_end if t_end is not None else 3600.0 * 20.0
+        if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and seconds > 0):
+            raise ParameterError(f"the end time {seconds!r} s is not allowed: it must be a "
+                                 "positive, finite number of seconds.")
         tau_end = seconds / spt
-    if not tau_end > 0:
-        raise ParameterError(f"tau_end = {tau_end!r} is not allowed: it must be positive.")
+    if not (math.isfinite(tau_end) and tau_end > 0):
+        raise ParameterError(f"tau_end = {tau_end!r} is not allowed: it must be positive and "
+                             "finite.")
     return float(tau_end), spt
+
+
+#: the smallest first step, as a fraction of the run (the time grid overflows below)
+MIN_FIRST_STEP = 1e-100
+
+
+def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: float) -> None:
+    """Refuse, in one sentence, what a transient run would silently get wrong: an initial
+    state already beyond the final one, a first step past the end time, and a parameter the
+    solver would ignore.  Raises :class:`ParameterError` (or ``EquilibriumError``)."""
+    num = params.numerics
+    eq = equilibrium.solve(params)
+    if params.material.J0 >= eq.J:
+        raise ParameterError(
+            f"material.J0 = {params.material.J0!r} is not allowed for these parameters: it is "
+            f"not below the equilibrium swelling ratio J = {eq.J:.6g}, and gelswell models "
+            "swelling only (the gel would have to shrink).")
+    hours = tau_end * seconds_per_tau / 3600.0
+    if num.n_steps < 2:
+        raise ParameterError(
+            f"numerics.n_steps = {num.n_steps!r} is not allowed for a run: it must be at least "
+            "2 (the first step numerics.first_step, then growing steps).")
+    if num.first_step >= tau_end:
+        raise ParameterError(
+            f"numerics.first_step = {num.first_step!r} is not allowed: it is not shorter than "
+            f"the run (tau_end = {tau_end:.6g}, {hours:.6g} h).")
+    if num.first_step < MIN_FIRST_STEP * tau_end:
+        raise ParameterError(
+            f"numerics.first_step = {num.first_step!r} is not allowed: it must be at least "
+            f"{MIN_FIRST_STEP:g} of the run (tau_end = {tau_end:.6g}, {hours:.6g} h), or the "
+            "geometric time grid overflows.")
+    if solver == "fd" and num.n_elements != Numerics().n_elements:
+        raise ParameterError(
+            f"numerics.n_elements = {num.n_elements!r} sets the FEM mesh, which the fd solver "
+            f"does not use: set numerics.fd_points (now {num.fd_points}) instead.")
+
+
+def _out_bytes(params: Parameters, solver: str) -> int:
+    num = params.numerics
+    if solver == "fd":
+        return outdir.run_bytes(num.n_steps, num.n_profiles, num.fd_points)
+    points = num.degree_u * num.n_elements + 1
+    return outdir.run_bytes(num.n_steps, num.n_profiles, points,
+                            xdmf_values=12 * (points + num.n_elements + 1))
 
 
 def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = None,
@@ -44,12 +99,42 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
 
     Default end time: 20 h under the parameters' time scale (``numerics.time_scale``).
     ``out_dir``: where the solver keeps what it has computed (partial results on failure,
-    the XDMF file of the FEM solver).  Returns a :class:`SwellingResult`.
+    the XDMF file of the FEM solver); it is checked before any computation, and the files of
+    an earlier run in it are removed (:func:`gelswell.results.outdir.prepare`).  The fd
+    solver's points are ``numerics.fd_points`` unless ``n_points`` is given.  A run whose
+    stretch still oscillates from step to step at the end raises :class:`SolverFailure`.
+    Returns a :class:`SwellingResult`.
     """
     if solver not in SOLVERS:
         raise ParameterError(
             f"unknown solver {solver!r}: choose one of " + ", ".join(SOLVERS) + ".")
     tau, spt = end_tau(params, t_end=t_end, hours=hours, tau_end=tau_end)
+    progress = progress and sys.stderr.isatty()   # no bar into a log file
+    check_run(params, solver, tau, spt)
+    if solver == "fd":
+        options.setdefault("n_points", params.numerics.fd_points)
+    if out_dir is not None:
+        outdir.prepare(out_dir, need_bytes=_out_bytes(params, solver), comm=comm)
     module = importlib.import_module(SOLVERS[solver])
-    return module.solve(params, tau, seconds_per_tau=spt, out_dir=out_dir, progress=progress,
-                        comm=comm, **options)
+    res = module.solve(params, tau, seconds_per_tau=spt, out_dir=out_dir, progress=progress,
+                       comm=comm, **options)
+    if res is not None:
+        check_ringing(res, out_dir)
+    return res
+
+
+def check_ringing(res: SwellingResult, out_dir=None) -> None:
+    """Raise :class:`SolverFailure` if the stretch of the last steps alternates up and down
+    by more than :data:`gelswell.stepping.RINGING_TOL` (Crank-Nicolson ringing that was not
+    damped): the final stretch would be off by about the amplitude."""
+    amp = ringing_amplitude(res.stretch)
+    if amp is None:
+        return
+    res.complete = False
+    res.message = (f"the surface stretch oscillates from step to step at the end of the run "
+                   f"(amplitude {amp:.3g}): the steps are too large for theta = "
+                   f"{res.parameters.get('numerics.theta')}; use numerics.theta=1 or more "
+                   "numerics.n_steps.")
+    if out_dir is not None and is_root():
+        res.save(out_dir)
+    raise SolverFailure(res.message, res)

@@ -24,3 +24,16 @@ class SolverFailure(RuntimeError):
 
 class EquilibriumError(RuntimeError):
     """No equilibrium root was found (should not happen for physical parameters)."""
+
+
+class OutputError(ParameterError):
+    """An output folder or file that cannot be written (not a folder, not writable, a full
+    disk); one sentence, exit status 2 like every bad input."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM during a run (the CLI turns SIGTERM into this); ``signal`` names it."""
+
+    def __init__(self, signal: str = "SIGINT"):
+        super().__init__(signal)
+        self.signal = signal

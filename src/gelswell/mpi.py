@@ -14,3 +14,35 @@ def is_root(comm=None) -> bool:
     except ImportError:  # pragma: no cover
         return True
     return comm.rank == 0
+
+
+def launched_size() -> int:
+    """The number of ranks the launcher started (from its environment; 1 without mpirun),
+    known without initialising MPI."""
+    import os
+    for var in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "MPI_LOCALNRANKS"):
+        if os.environ.get(var, "").isdigit():
+            return int(os.environ[var])
+    return 1
+
+
+def launched_rank() -> int:
+    """This process's rank from the launcher's environment (0 without mpirun)."""
+    import os
+    for var in ("OMPI_COMM_WORLD_RANK", "PMI_RANK"):
+        if os.environ.get(var, "").isdigit():
+            return int(os.environ[var])
+    return 0
+
+
+def agree(message: str | None, comm=None) -> str | None:
+    """The first non-empty error message of any rank, on every rank (None if none); a
+    collective call under MPI, a no-op in a serial run."""
+    if comm is None:
+        if launched_size() == 1:
+            return message
+        comm = world()
+    if comm.size == 1:
+        return message
+    messages = comm.allgather(message)
+    return next((m for m in messages if m), None)

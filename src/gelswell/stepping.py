@@ -52,6 +52,25 @@ def output_times(grid: np.ndarray, n: int) -> np.ndarray:
     return np.geomspace(max(grid[1], tau_end * 1e-6), tau_end, n)
 
 
+# ------------------------------------------------------------------ ringing ----
+#: stretch increments smaller than this are not counted as ringing (round-off, plateaus)
+RINGING_TOL = 1e-6
+#: ringing: this many successive stretch increments, each of the opposite sign to the last
+RINGING_STEPS = 4
+
+
+def ringing_amplitude(values, steps: int = RINGING_STEPS, tol: float = RINGING_TOL):
+    """The largest of the last ``steps`` increments of ``values`` if they alternate in sign
+    and each exceeds ``tol`` (the step-to-step oscillation of Crank-Nicolson on steps much
+    longer than the local relaxation time), else None."""
+    if len(values) < steps + 1:
+        return None
+    d = np.diff(np.asarray(values[-(steps + 1):], dtype=float))
+    if np.all(np.abs(d) > tol) and np.all(d[1:] * d[:-1] < 0):
+        return float(np.max(np.abs(d)))
+    return None
+
+
 # ------------------------------------------------------------- the step loop ----
 class StepRejected(Exception):
     """Raised by a :func:`march` ``attempt``: the step failed and is to be halved."""

@@ -8,11 +8,14 @@ where it stopped and keeps what it computed (exit status 3).
 from __future__ import annotations
 
 import importlib
+import os
+import signal
 import sys
 
 from gelswell import __version__
 from gelswell.cli.common import EXIT_BAD_INPUT, EXIT_NOT_CONVERGED, Parser  # noqa: F401
-from gelswell.errors import ParameterError
+from gelswell.errors import EquilibriumError, ParameterError, RunInterrupted
+from gelswell.mpi import launched_rank
 
 #: the command modules, in the order of ``gelswell --help``
 COMMANDS = ("equilibrium", "run", "paper", "linear", "sweep", "fit")
@@ -50,6 +53,18 @@ def split_petsc_options(argv: list[str]) -> tuple[list[str], dict[str, str | Non
     return rest, petsc
 
 
+def _on_sigterm(signum, frame):
+    raise RunInterrupted("SIGTERM")
+
+
+def _say(text: str) -> None:
+    """One line on stderr, from rank 0 only under mpirun (every rank reaches the same
+    verdict on bad input, so one line is enough)."""
+    if launched_rank() == 0:
+        sys.stderr.write(text + "\n")
+        sys.stderr.flush()
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     argv, petsc = split_petsc_options(list(sys.argv[1:] if argv is None else argv))
@@ -59,14 +74,26 @@ def main(argv: list[str] | None = None) -> int:
         opts = PETSc.Options()
         for k, v in petsc.items():
             opts[PETSC_PREFIX[1:] + k] = v
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return int(args.func(args) or 0)
-    except ParameterError as exc:
-        sys.stderr.write(f"gelswell {args.command}: error: {exc}\n")
+    except (ParameterError, EquilibriumError) as exc:
+        _say(f"gelswell {args.command}: error: {exc}")
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        sys.stderr.write("gelswell: interrupted; files already written are kept.\n")
-        return 130
+    except KeyboardInterrupt as exc:
+        name = getattr(exc, "signal", "SIGINT")
+        _say(f"gelswell: interrupted by {name}; what was computed is kept (complete: false).")
+        return 130 if name == "SIGINT" else 143
+    except BrokenPipeError:
+        # the reader of stdout went away (gelswell ... | head): stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if petsc:   # in-process callers (tests) must not inherit this command's options
+            for k in petsc:
+                opts.delValue(PETSC_PREFIX[1:] + k)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -5,7 +5,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gelswell.cli.common import EXIT_NOT_CONVERGED, add_param_args, params_from_args
+from gelswell.cli.common import (
+    EXIT_NOT_CONVERGED,
+    add_param_args,
+    check_out,
+    params_from_args,
+)
 from gelswell.errors import ParameterError
 from gelswell.studies.fit import (
     PLATEAU_FRACTION,
@@ -61,9 +66,7 @@ def cmd_fit(args) -> int:
     curves = [read_data_arg(arg) for arg in args.data]
     bounds = parse_bounds(args.bounds)
     opts = parse_solver_options(args.solver_option)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ParameterError(f"--out {str(out)!r} exists and is not a folder.")
+    out = check_out(args.out)
     say = None if args.quiet else (lambda msg: print("  " + msg, flush=True))
     if not args.quiet:
         print(f"fitting {', '.join(k.label for k in keys)} to {len(curves)} curve(s) "

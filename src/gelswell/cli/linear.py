@@ -7,6 +7,7 @@ import math
 import re
 from pathlib import Path
 
+from gelswell.cli.common import check_out
 from gelswell.errors import ParameterError
 from gelswell.reduced import tanaka_fillmore as tf
 from gelswell.reduced.tanaka_fillmore import check_non_negative, check_positive
@@ -97,9 +98,10 @@ def _cmd_simulate(args) -> int:
                              check_positive("--final-radius", args.final_radius, " m"),
                              check_positive("--D", args.D, " m^2/s"), shear_ratio=s,
                              membrane_ratio=e, bulk_modulus=K)
+    out = check_out(Path(args.out) if args.out else Path("results") / "linear",
+                    clear_run_files=True)
     res = tf.solve_tf(params, hours=args.hours, method=args.method, n_elements=args.elements,
                       n_steps=args.steps)
-    out = Path(args.out) if args.out else Path("results") / "linear"
     res.save(out)
     s95 = res.time_to_fraction(0.95)
     s95_txt = f"{s95 / 3600:.4g} h" if math.isfinite(s95) else "not reached by the end time"
@@ -146,6 +148,8 @@ def _cmd_fit(args) -> int:
             raise ParameterError(f"{name} does not apply with --fit (the fit determines the "
                                  "membrane ratio with --constrained).")
     t, lam, meta = tf_fit.read_stretch_history(args.fit)
+    if args.out:
+        check_out(args.out)
     s, _, K = _moduli_ratios(args)
     a0, a, unit, note = _fit_radii(args, lam, meta)
     fit = tf_fit.fit_tf(t, lam, a0, a, constrained=args.constrained, shear_ratio=s,

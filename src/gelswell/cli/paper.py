@@ -6,16 +6,14 @@ import sys
 import time
 from pathlib import Path
 
-from gelswell.cli.common import EXIT_NOT_CONVERGED
-from gelswell.errors import ParameterError, SolverFailure
+from gelswell.cli.common import EXIT_NOT_CONVERGED, check_out
+from gelswell.errors import SolverFailure
 from gelswell.mpi import is_root
 from gelswell.studies.paper import make_paper
 
 
 def cmd_paper(args) -> int:
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ParameterError(f"--out {str(out)!r} exists and is not a folder.")
+    out = check_out(args.out)
     t0 = time.perf_counter()
     try:
         made = make_paper(out, quick=args.quick, progress=not args.quiet,

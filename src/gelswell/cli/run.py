@@ -5,7 +5,14 @@ import sys
 from pathlib import Path
 
 from gelswell.api import simulate
-from gelswell.cli.common import EXIT_NOT_CONVERGED, add_param_args, params_from_args
+from gelswell.cli.common import (
+    EXIT_NOT_CONVERGED,
+    add_param_args,
+    check_compiler_cache,
+    mpi_comm,
+    params_from_args,
+    progress_wanted,
+)
 from gelswell.errors import SolverFailure
 from gelswell.mpi import is_root
 
@@ -15,9 +22,11 @@ def cmd_run(args) -> int:
     if args.time_scale:
         params = params.with_values({"numerics.time_scale": args.time_scale})
     out = Path(args.out) if args.out else Path("results") / params.name
+    if args.solver == "fem":
+        check_compiler_cache()
     try:
         res = simulate(params, solver=args.solver, hours=args.hours, out_dir=out,
-                       progress=not args.quiet)
+                       progress=progress_wanted(args), comm=mpi_comm())
     except SolverFailure as exc:
         if is_root():
             sys.stderr.write(f"gelswell run: {exc}\n")

@@ -12,7 +12,9 @@ import ufl
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from gelswell.errors import ParameterError
 from gelswell.fem import compat
+from gelswell.fem.petsc_options import unused as unused_options
 
 OPTIONS_PREFIX = "gelswell_"
 #: Newton iterates keep J above 1 + GUARD_FRACTION (J0 - 1) (see DomainGuard)
@@ -110,6 +112,25 @@ def set_default_options(prefix: str, defaults: dict, overrides: dict | None) -> 
         opts[prefix + k] = v
 
 
+#: options that PETSc reads only when the first step is solved (checked at the end of the run)
+LATE_OPTIONS = ("mat_",)
+
+
+def given_options(prefix: str = OPTIONS_PREFIX) -> str:
+    """The options under ``prefix`` in PETSc's database that differ from the defaults, as
+    command-line text."""
+    items = PETSc.Options().getAll().items()
+    return " ".join(f"-{k}" + (f" {v}" if v not in (None, "") else "")
+                    for k, v in items if k.startswith(prefix)
+                    and str(DEFAULT_PETSC_OPTIONS.get(k[len(prefix):])) != str(v))
+
+
+def petsc_error_sentence(exc) -> str:
+    """One sentence for a PETSc error raised by the solver's options."""
+    return (f"PETSc refused the solver's options (PETSc error {getattr(exc, 'ierr', exc)}: an "
+            f"unknown type or value) among: {given_options() or '(none)'}.")
+
+
 def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None):
     """(snes, callbacks, guard) for the mixed problem ``prob`` with its Dirichlet ``bcs``."""
     problem = SNESProblem(prob.residual, prob.jacobian, prob.w, bcs)
@@ -123,7 +144,17 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None):
     # stol = 0: a step shortened by the domain guard must not count as convergence
     snes.setTolerances(rtol=numerics.snes_rtol, atol=numerics.snes_atol, stol=0.0,
                        max_it=numerics.snes_max_it)
-    snes.setFromOptions()
+    try:
+        snes.setFromOptions()
+    except PETSc.Error as exc:
+        raise ParameterError(petsc_error_sentence(exc)) from None
+    left = unused_options(OPTIONS_PREFIX, skip=LATE_OPTIONS)
+    if left:
+        raise ParameterError(
+            "PETSc option" + ("s " if len(left) > 1 else " ")
+            + ", ".join(f"-{OPTIONS_PREFIX}{k}" for k in left)
+            + (" are" if len(left) > 1 else " is") + " not used by the solver (check the "
+            "spelling; -help lists the options).")
     J0 = prob.J0
     guard = DomainGuard(prob, 1.0 + GUARD_FRACTION * (J0 - 1.0), comm, numerics.quadrature_degree)
     snes.setLineSearchPreCheck(guard)

@@ -8,21 +8,35 @@ says at which time, and the partial result is saved.
 """
 from __future__ import annotations
 
+import shutil
 import time as _time
 from pathlib import Path
 
 import numpy as np
 from mpi4py import MPI
+from petsc4py import PETSc
 
-from gelswell.errors import SolverFailure
-from gelswell.fem import compat
+from gelswell.errors import OutputError, ParameterError, SolverFailure
+from gelswell.fem import compat, petsc_options
 from gelswell.fem.post import Post
 from gelswell.fem.problem import initial_state, setup
-from gelswell.fem.snes import OPTIONS_PREFIX, continuation_solve, create_snes
+from gelswell.fem.snes import (
+    OPTIONS_PREFIX,
+    continuation_solve,
+    create_snes,
+    petsc_error_sentence,
+)
 from gelswell.model import equilibrium
 from gelswell.model.parameters import Parameters
-from gelswell.results import RunRecorder, SwellingResult
-from gelswell.stepping import MERGE, StepRejected, march, output_times, time_grid
+from gelswell.results import RunRecorder, SwellingResult, outdir
+from gelswell.stepping import (
+    MERGE,
+    StepRejected,
+    march,
+    output_times,
+    ringing_amplitude,
+    time_grid,
+)
 
 __all__ = ["OPTIONS_PREFIX", "FemRun", "solve"]
 
@@ -55,6 +69,8 @@ class FemRun:
         self.flux_consistent = 0.0
         self.flux_pointwise = 0.0
         self.stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0}
+        self.damped_from = None   # tau from which ringing is damped by backward Euler
+        self.late_warnings: list[str] = []
         self.xdmf_file = self._open_xdmf() if xdmf else None
 
     def _open_xdmf(self):
@@ -80,22 +96,50 @@ class FemRun:
         if self.root:
             self.run.snapshot(tau, data)
         if self.xdmf_file is not None:
+            self._check_space()
             for f in self.post.funcs.values():
                 self.xdmf_file.write_function(f, tau * self.seconds_per_tau / 3600.0)
+        if self.out_dir is not None and tau > 0 and self.root:
+            hours = tau * self.seconds_per_tau / 3600.0
+            self.result(False, f"in progress at t = {hours:.6g} h, or stopped there without "
+                        "a word (killed): written at every profile output time").save(
+                            self.out_dir)
+
+    def _check_space(self) -> None:
+        """Stop (OutputError, on every rank) before an XDMF write that the disk cannot take:
+        HDF5 on a full disk floods stderr and may crash the process."""
+        need = 8 * sum(f.x.array.size for f in self.post.funcs.values()) * self.comm.size
+        message = None
+        if self.root:
+            free = shutil.disk_usage(self.out_dir).free
+            if free < 2 * need + outdir.MARGIN_BYTES:
+                message = (f"the disk of {str(self.out_dir)!r} is full ({free / 1024:.0f} KiB "
+                           "free): the run stopped; history.csv and summary.json are kept as "
+                           "far as they could be written.")
+        message = self.comm.bcast(message, root=0)
+        if message:
+            raise OutputError(message)
 
     def result(self, complete: bool, message: str = "") -> SwellingResult | None:
         if not self.root:
             return None
-        return self.run.result(self.post.coord, complete, message, dict(
+        res = self.run.result(self.post.coord, complete, message, dict(
             self.stats, wall_s=_time.perf_counter() - self.wall0,
             newton_step_halvings=self.guard.halvings,
             flux_integral_pointwise=self.flux_pointwise, mpi_size=self.comm.size))
+        res.warnings.extend(self.late_warnings)
+        if self.damped_from is not None:
+            res.warnings.append(
+                f"Crank-Nicolson ringing (the stretch alternating up and down from step to "
+                f"step) was damped by backward-Euler steps from tau = {self.damped_from:.6g} "
+                "on; more numerics.n_steps avoid it.")
+        return res
 
     # ---- the callbacks of stepping.march ----
     def attempt(self, k, tau, dt, th):
         prob = self.prob
         prob.dt.value = dt
-        prob.theta.value = th
+        prob.theta.value = 1.0 if self.damped_from is not None else th
         prob.w.x.array[:] = prob.w_n.x.array
         ok, reason, its = continuation_solve(self.snes, self.x, prob.w, prob.bcs, prob.mu_b,
                                              self.mu_start, self.comm)
@@ -115,6 +159,11 @@ class FemRun:
 
     def accept(self, tau) -> None:
         self.record(tau)
+        if self.damped_from is None and ringing_amplitude(self.run.hist["stretch"]) is not None:
+            # Crank-Nicolson is not L-stable: on steps much longer than the local relaxation
+            # time it alternates about the solution; backward Euler damps that at once.
+            self.damped_from = tau
+            self.stats["ringing_damped_from_tau"] = tau
 
     def at_grid_time(self, tau) -> None:
         self.stats.setdefault("first_step", self.run.hist["tau"][1])
@@ -154,15 +203,42 @@ class FemRun:
             exc.result = self.result(False, str(exc))
             self._save(exc.result)
             raise
+        except PETSc.Error as exc:
+            raise ParameterError(petsc_error_sentence(exc)) from None
+        except (KeyboardInterrupt, OutputError) as exc:
+            self._save_stopped(exc)
+            raise
         finally:
             if bar is not None:
                 bar.close()
             if self.xdmf_file is not None:
                 self.xdmf_file.close()
             self.snes.destroy()
+        self._check_late_options()
         res = self.result(True)
         self._save(res)
         return res
+
+    def _save_stopped(self, exc) -> None:
+        """Keep what was computed when a signal or a full disk stops the run (rank 0 only:
+        no collective call, the other ranks may be elsewhere)."""
+        if not (self.root and self.out_dir is not None):
+            return
+        tau = self.run.hist["tau"][-1]
+        hours = tau * self.seconds_per_tau / 3600.0
+        why = (f"interrupted by {getattr(exc, 'signal', 'SIGINT')}"
+               if isinstance(exc, KeyboardInterrupt) else str(exc))
+        try:
+            self.result(False, f"{why} at t = {hours:.6g} h").save(self.out_dir)
+        except OutputError:
+            pass
+
+    def _check_late_options(self) -> None:
+        left = petsc_options.unused(OPTIONS_PREFIX)
+        if left:
+            self.late_warnings.append(
+                "PETSc option(s) " + ", ".join(f"-{OPTIONS_PREFIX}{k}" for k in left)
+                + " were not used by the solver (check the spelling).")
 
 
 def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,

@@ -27,6 +27,8 @@ from . import membrane
 from .parameters import Parameters
 
 SHAPES = ("sphere", "cylinder", "slab")
+#: a root must solve its equation to this tolerance, relative to the size of its terms
+RESIDUAL_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,8 @@ class EquilibriumState:
     # true stress in the directions a shape holds at the prepared stretch l0 (slab: in plane,
     # held by the substrate; cylinder: axial); the sphere holds none: its isotropic stress
     held_stress_Pa: float = 0.0
+    # |residual| over the sum of the magnitudes of its terms (at most RESIDUAL_RTOL)
+    relative_residual: float = 0.0
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -102,7 +106,9 @@ def equilibrium_stretch(c: cl.Coefficients, lam_max: float = 1e3, shape: str = "
     sign_change = np.nonzero((vals[:-1] < 0) & (vals[1:] >= 0))[0]
     if sign_change.size == 0:
         raise EquilibriumError(
-            "no equilibrium stretch between 1 and %g for these parameters" % lam_max)
+            f"these parameters have no equilibrium: no stretch between 1 and {lam_max:g} "
+            "balances mixing, network and membrane (the gel would dissolve or not swell; "
+            "check material.chi0, material.chi1 and material.N).")
     i = int(sign_change[0])
     lam = brentq(residual, grid[i], grid[i + 1], args=(c, shape, l0), xtol=1e-15, rtol=1e-15,
                  maxiter=500)
@@ -124,6 +130,15 @@ def solve(params: Parameters) -> EquilibriumState:
     unit = params.material.stress_unit
     P_m = float(membrane_pressure(lam, c, shape, l0))
     mix = float(cl.mu_mix(J, c))
+    res = float(residual(lam, c, shape, l0))
+    scale = abs(mix) + abs(float(c.n * (lam**2 - 1) / J)) + abs(P_m)
+    rel = abs(res) / scale if scale > 0 else abs(res)
+    if not rel <= RESIDUAL_RTOL:
+        raise EquilibriumError(
+            f"the equilibrium of these parameters cannot be resolved in double precision: the "
+            f"best stretch {lam!r} leaves a residual of {abs(res):.3g} kT, {rel:.2g} of the "
+            f"size of its terms (allowed: {RESIDUAL_RTOL:g}); the network is too stiff "
+            f"(material.N = {params.material.N:g}) for a measurable swelling.")
     held = lam if shape == "sphere" else l0
     return EquilibriumState(
         stretch=lam,
@@ -136,8 +151,9 @@ def solve(params: Parameters) -> EquilibriumState:
         osmotic_pressure_Pa=mix * unit,
         effective_stress_Pa=float(c.n * (lam**2 - 1) / J) * unit,
         D_inf_m2_s=params.material.D0 * float(cl.permeability_unshifted(J, c)),
-        residual=float(residual(lam, c, shape, l0)),
+        residual=res,
         chi=float(cl.chi(J, c)),
         shape=shape,
         held_stress_Pa=float(c.n * (held**2 - 1) / J + mix) * unit + 0.0,
+        relative_residual=rel,
     )

@@ -143,11 +143,12 @@ class Numerics:
     snes_rtol: float = 1e-10
     snes_atol: float = 1e-10     # round-off floor of the residual is about 3e-12
     snes_max_it: int = 30
+    fd_points: int = 200         # cells of the fd solver (its own radial grid)
     time_scale: str = "paper"    # "paper": t = tau a^2 / D(J_inf); "physical": t = tau a^2 / D0
 
     def __post_init__(self) -> None:
         for name in ("n_elements", "degree_u", "degree_mu", "quadrature_degree", "n_steps",
-                     "snes_max_it", "n_profiles"):
+                     "snes_max_it", "n_profiles", "fd_points"):
             v = getattr(self, name)
             if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
                 raise ParameterError(
@@ -262,6 +263,9 @@ def _convert(key: str, raw: Any, typ: type) -> Any:
         raise ParameterError(f"{key} = {raw!r} is not allowed: it must be a number.")
     if isinstance(raw, str):
         text = raw.strip()
+        if "_" in text:
+            raise ParameterError(f"{key} = {raw!r} is not allowed: write the number without "
+                                 "underscores (e.g. 1000 or 1e3).")
         try:
             value = float(text)
         except ValueError:
@@ -322,6 +326,14 @@ def read_toml(path: str | Path) -> dict[str, Any]:
             data = tomllib.load(fh)
     except FileNotFoundError:
         raise ParameterError(f"config file {str(path)!r} does not exist.") from None
+    except IsADirectoryError:
+        raise ParameterError(f"config file {str(path)!r} is a folder, not a TOML file.") from None
+    except OSError as exc:
+        raise ParameterError(f"config file {str(path)!r} cannot be read "
+                             f"({exc.strerror or type(exc).__name__}).") from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"config file {str(path)!r} is not UTF-8 text, as TOML must "
+                             "be.") from None
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"config file {str(path)!r} is not valid TOML ({exc}).") from None
     flat: dict[str, Any] = {}

@@ -27,7 +27,9 @@ from typing import Any
 
 import numpy as np
 
+from gelswell.errors import OutputError
 from gelswell.results.io import jsonable, read_history_csv
+from gelswell.results.outdir import write_atomic
 
 #: Radial profile names and their meaning (units).
 PROFILE_FIELDS = {
@@ -188,24 +190,29 @@ class SwellingResult:
     def save(self, out_dir: str | Path) -> Path:
         """Write ``history.csv``, ``profiles.npz`` and ``summary.json`` into ``out_dir``."""
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise OutputError(f"cannot create the output folder {str(out)!r} "
+                              f"({exc.strerror}).") from None
         names, arrays = self.history_rows()
-        tmp = out / "history.csv.tmp"
-        with open(tmp, "w", newline="") as fh:
+
+        def history(fh):
             fh.write(f"# gelswell history: solver={self.solver}, time_scale={self.time_scale}, "
                      f"seconds_per_tau={self.seconds_per_tau!r}\n")
             w = csv.writer(fh)
             w.writerow(names)
             for row in zip(*arrays):
                 w.writerow([repr(float(x)) for x in row])
-        tmp.replace(out / "history.csv")
+
+        write_atomic(out / "history.csv", history)
         if self.coord is not None:
-            np.savez(out / "profiles.npz", **{self.coord_name: self.coord},
-                     coordinate=self.coord_name, tau=self.profile_tau,
-                     time_s=self.profile_time_s, time_scale=self.time_scale,
-                     **{k: v for k, v in self.profiles.items()})
-        with open(out / "summary.json", "w") as fh:
-            json.dump(jsonable(self.summary()), fh, indent=2)
+            write_atomic(out / "profiles.npz", lambda fh: np.savez(
+                fh, **{self.coord_name: self.coord}, coordinate=self.coord_name,
+                tau=self.profile_tau, time_s=self.profile_time_s, time_scale=self.time_scale,
+                **{k: v for k, v in self.profiles.items()}), mode="wb")
+        write_atomic(out / "summary.json",
+                     lambda fh: json.dump(jsonable(self.summary()), fh, indent=2))
         return out
 
     @classmethod

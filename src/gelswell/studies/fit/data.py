@@ -283,6 +283,8 @@ def read_curve(path: str | Path, case: Mapping[str, Any] | None = None, *,
 
 
 def _read_lines(p: Path, src: str) -> list[str]:
+    if p.is_dir():
+        raise ParameterError(f"the data file {src!r} is a folder, not a CSV file.")
     if not p.is_file():
         raise ParameterError(f"the data file {src!r} does not exist.")
     try:

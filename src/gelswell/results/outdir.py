@@ -1,0 +1,130 @@
+"""Output folders and whole-or-nothing files.
+
+* :func:`prepare` checks an output folder before any computation (it is a folder or can be
+  made one, it is writable, it has room for the expected outputs) and clears the files of
+  an earlier run that gelswell wrote there, so that a folder never mixes two runs; under MPI
+  rank 0 checks and every rank gets the same verdict (:func:`gelswell.mpi.agree`) before any
+  other collective call.
+* :func:`write_atomic` writes a file under a temporary name and renames it, so that a file
+  is either the old one, the new one whole, or absent; a full disk or a permission error
+  becomes one :class:`~gelswell.errors.OutputError` sentence.
+"""
+from __future__ import annotations
+
+import errno
+import os
+import shutil
+from pathlib import Path
+
+from gelswell.errors import OutputError
+from gelswell.mpi import agree, is_root
+
+#: the files of one ``gelswell run`` (cleared by :func:`prepare` before a new run)
+RUN_FILES = ("history.csv", "profiles.npz", "summary.json", "fields.xdmf", "fields.h5",
+             "checkpoint.npz")
+#: free space kept beyond what the outputs are estimated to need
+MARGIN_BYTES = 256 * 1024
+
+
+def _describe(exc: OSError) -> str:
+    if exc.errno == errno.ENOSPC:
+        return "the disk is full"
+    return exc.strerror or type(exc).__name__
+
+
+def check(out: Path, need_bytes: int = 0) -> str | None:
+    """Why ``out`` cannot take the outputs (one sentence), or None; makes the folder."""
+    if out.exists() and not out.is_dir():
+        return f"the output folder {str(out)!r} exists and is not a folder."
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"cannot create the output folder {str(out)!r} ({_describe(exc)})."
+    probe = out / f".gelswell-write-test-{os.getpid()}"
+    try:
+        with open(probe, "wb") as fh:
+            fh.write(b"0" * 512)
+            fh.flush()
+            os.fsync(fh.fileno())
+    except OSError as exc:
+        return f"the output folder {str(out)!r} is not writable ({_describe(exc)})."
+    finally:
+        try:
+            probe.unlink()
+        except OSError:
+            pass
+    free = shutil.disk_usage(out).free
+    if need_bytes and free < need_bytes + MARGIN_BYTES:
+        return (f"not enough free space in {str(out)!r}: the outputs need about "
+                f"{(need_bytes + MARGIN_BYTES) / 1024:.0f} KiB and {free / 1024:.0f} KiB "
+                "are free.")
+    return None
+
+
+def clear(out: Path, names=RUN_FILES) -> None:
+    """Remove gelswell's own files ``names`` (and their temporary files) from ``out``."""
+    for name in names:
+        for p in (out / name, *out.glob(f".{name}.*.tmp")):
+            try:
+                p.unlink()
+            except FileNotFoundError:
+                pass
+            except OSError as exc:
+                raise OutputError(f"cannot remove {str(p)!r} of an earlier run "
+                                  f"({_describe(exc)}).") from None
+
+
+def prepare(out_dir, *, need_bytes: int = 0, clear_files=RUN_FILES, comm=None,
+            root_only: bool = True) -> Path:
+    """Check ``out_dir`` (see :func:`check`) and clear ``clear_files``; every rank of
+    ``comm`` (default: the launched ranks) raises the same :class:`OutputError` if it
+    cannot be used.  ``root_only``: only rank 0 touches the folder."""
+    out = Path(out_dir)
+    message = None
+    root = is_root(comm) if comm is not None else _launched_root()
+    if root or not root_only:
+        try:
+            message = check(out, need_bytes)
+            if message is None and clear_files:
+                clear(out, clear_files)
+        except OutputError as exc:
+            message = str(exc)
+    message = agree(message, comm)
+    if message:
+        raise OutputError(message)
+    return out
+
+
+def _launched_root() -> bool:
+    from gelswell.mpi import launched_rank
+    return launched_rank() == 0
+
+
+def write_atomic(path, write, mode: str = "w") -> Path:
+    """``write(fh)`` into a temporary file beside ``path``, then rename it to ``path``."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, mode, **({"newline": ""} if "b" not in mode else {})) as fh:
+            write(fh)
+        tmp.replace(path)
+    except OSError as exc:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        raise OutputError(f"cannot write {str(path)!r} ({_describe(exc)}).") from None
+    return path
+
+
+def run_bytes(n_steps: int, n_profiles: int, n_points: int, n_fields: int = 17,
+              xdmf_values: int = 0) -> int:
+    """About how many bytes the files of a run take (history, profiles, summary, XDMF)."""
+    history = (n_steps + 2) * 10 * 26
+    profiles = (n_profiles + 2) * n_fields * n_points * 8 + 4096
+    summary = 16 * 1024
+    xdmf = (n_profiles + 2) * (xdmf_values * 8 + 2048) if xdmf_values else 0
+    return history + 2 * profiles + summary + xdmf
+
+
+__all__ = ["RUN_FILES", "check", "clear", "prepare", "write_atomic", "run_bytes"]
