@@ -75,6 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         for k, v in petsc.items():
             opts[PETSC_PREFIX[1:] + k] = v
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         return int(args.func(args) or 0)
     except (ParameterError, EquilibriumError) as exc:
@@ -91,6 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         return 141
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
         if petsc:   # in-process callers (tests) must not inherit this command's options
             for k in petsc:
                 opts.delValue(PETSC_PREFIX[1:] + k)

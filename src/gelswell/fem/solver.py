@@ -71,6 +71,8 @@ class FemRun:
         self.stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0}
         self.damped_from = None   # tau from which ringing is damped by backward Euler
         self.late_warnings: list[str] = []
+        if self.out_dir is not None and self.root:
+            outdir.reserve(self.out_dir)
         self.xdmf_file = self._open_xdmf() if xdmf else None
 
     def _open_xdmf(self):
@@ -114,8 +116,8 @@ class FemRun:
             free = shutil.disk_usage(self.out_dir).free
             if free < 2 * need + outdir.MARGIN_BYTES:
                 message = (f"the disk of {str(self.out_dir)!r} is full ({free / 1024:.0f} KiB "
-                           "free): the run stopped; history.csv and summary.json are kept as "
-                           "far as they could be written.")
+                           "free): the run stopped there, and summary.json (complete: false) "
+                           "says how far history.csv and profiles.npz go.")
         message = self.comm.bcast(message, root=0)
         if message:
             raise OutputError(message)
@@ -214,6 +216,8 @@ class FemRun:
             if self.xdmf_file is not None:
                 self.xdmf_file.close()
             self.snes.destroy()
+            if self.out_dir is not None and self.root:
+                outdir.release(self.out_dir)
         self._check_late_options()
         res = self.result(True)
         self._save(res)
@@ -226,10 +230,21 @@ class FemRun:
             return
         tau = self.run.hist["tau"][-1]
         hours = tau * self.seconds_per_tau / 3600.0
-        why = (f"interrupted by {getattr(exc, 'signal', 'SIGINT')}"
-               if isinstance(exc, KeyboardInterrupt) else str(exc))
+        if isinstance(exc, KeyboardInterrupt):
+            why = f"interrupted by {getattr(exc, 'signal', 'SIGINT')} at t = {hours:.6g} h"
+            try:
+                self.result(False, why).save(self.out_dir)
+                return
+            except OutputError:
+                pass
+        else:
+            why = f"stopped at t = {hours:.6g} h by a full disk or an unwritable file ({exc})"
+        outdir.release(self.out_dir)
+        last = self.run.prof_tau[-1] * self.seconds_per_tau / 3600.0 if self.run.prof_tau else 0
         try:
-            self.result(False, f"{why} at t = {hours:.6g} h").save(self.out_dir)
+            self.result(False, f"{why} (history.csv and profiles.npz hold the run up to the "
+                        f"last output time they could be written at, t = {last:.6g} h or "
+                        "earlier)").save_summary(self.out_dir)
         except OutputError:
             pass
 

@@ -21,7 +21,9 @@ from gelswell.mpi import agree, is_root
 
 #: the files of one ``gelswell run`` (cleared by :func:`prepare` before a new run)
 RUN_FILES = ("history.csv", "profiles.npz", "summary.json", "fields.xdmf", "fields.h5",
-             "checkpoint.npz")
+             "checkpoint.npz", ".gelswell-reserve")
+#: the space a run holds back in its folder, so that a full disk still lets it say so
+RESERVE_BYTES = 64 * 1024
 #: free space kept beyond what the outputs are estimated to need
 MARGIN_BYTES = 256 * 1024
 
@@ -117,6 +119,23 @@ def write_atomic(path, write, mode: str = "w") -> Path:
     return path
 
 
+def reserve(out_dir) -> None:
+    """Hold :data:`RESERVE_BYTES` of the disk in ``out_dir/.gelswell-reserve``."""
+    try:
+        with open(Path(out_dir) / ".gelswell-reserve", "wb") as fh:
+            fh.write(b"\0" * RESERVE_BYTES)
+    except OSError as exc:
+        raise OutputError(f"cannot write into {str(out_dir)!r} ({_describe(exc)}).") from None
+
+
+def release(out_dir) -> None:
+    """Give the reserved space back (before the last words of a run on a full disk)."""
+    try:
+        (Path(out_dir) / ".gelswell-reserve").unlink()
+    except OSError:
+        pass
+
+
 def run_bytes(n_steps: int, n_profiles: int, n_points: int, n_fields: int = 17,
               xdmf_values: int = 0) -> int:
     """About how many bytes the files of a run take (history, profiles, summary, XDMF)."""
@@ -124,7 +143,8 @@ def run_bytes(n_steps: int, n_profiles: int, n_points: int, n_fields: int = 17,
     profiles = (n_profiles + 2) * n_fields * n_points * 8 + 4096
     summary = 16 * 1024
     xdmf = (n_profiles + 2) * (xdmf_values * 8 + 2048) if xdmf_values else 0
-    return history + 2 * profiles + summary + xdmf
+    return history + 2 * profiles + summary + xdmf + RESERVE_BYTES
 
 
-__all__ = ["RUN_FILES", "check", "clear", "prepare", "write_atomic", "run_bytes"]
+__all__ = ["RUN_FILES", "check", "clear", "prepare", "write_atomic", "run_bytes", "reserve",
+           "release"]

@@ -187,6 +187,11 @@ class SwellingResult:
         names = [k for k in HISTORY_COLUMNS if cols.get(k) is not None]
         return names, [cols[k] for k in names]
 
+    def save_summary(self, out_dir: str | Path) -> Path:
+        """Write ``summary.json`` alone (the last words of a run stopped by a full disk)."""
+        return write_atomic(Path(out_dir) / "summary.json",
+                            lambda fh: json.dump(jsonable(self.summary()), fh, indent=2))
+
     def save(self, out_dir: str | Path) -> Path:
         """Write ``history.csv``, ``profiles.npz`` and ``summary.json`` into ``out_dir``."""
         out = Path(out_dir)
