@@ -133,10 +133,10 @@ def test_cli_run_writes_the_outputs(tmp_path, capsys):
 
 def test_cli_failure_is_one_sentence_and_exit_3(tmp_path, capsys):
     from gelswell.cli import main
+    # (G_m = 2.24e14 Pa, used before, is now refused: its equilibrium J is below J0)
     rc = main(["run", "--preset", "membrane-2.24MPa", "--quiet", "--out", str(tmp_path),
-               "--set", "membrane.G_m=2.24e14", "--set", "numerics.first_step=0.5",
                "--set", "numerics.max_cutbacks=2", "--set", "numerics.n_steps=20",
-               "--set", "numerics.n_elements=20", "--set", "numerics.snes_max_it=8"])
+               "--set", "numerics.n_elements=20", "--set", "numerics.snes_max_it=2"])
     err = capsys.readouterr().err
     assert rc == 3
     assert "did not converge" in err and "Traceback" not in err

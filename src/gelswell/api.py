@@ -138,3 +138,20 @@ def check_ringing(res: SwellingResult, out_dir=None) -> None:
     if out_dir is not None and is_root():
         res.save(out_dir)
     raise SolverFailure(res.message, res)
+
+
+def resume(out_dir: str | Path, *, progress: bool = False, comm=None) -> SwellingResult:
+    """Continue the interrupted fem run in ``out_dir`` from its last checkpoint (written at
+    every profile output time of a serial run) to its end time; the result is that of the
+    uninterrupted run (the same steps), saved into ``out_dir``."""
+    out = Path(out_dir)
+    if not out.is_dir():
+        raise ParameterError(f"--resume {str(out)!r}: no such folder.")
+    message = outdir.check(out)
+    if message:
+        raise ParameterError(message)
+    from gelswell.fem.solver import resume as fem_resume
+    res = fem_resume(out, progress=progress and sys.stderr.isatty(), comm=comm)
+    if res is not None:
+        check_ringing(res, out)
+    return res

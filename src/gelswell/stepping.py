@@ -83,7 +83,7 @@ MERGE = object()
 
 def march(grid: np.ndarray, *, theta: float, n_startup: int, max_cutbacks: int, attempt,
           accept, give_up, stats: dict, outputs: np.ndarray, snapshot, at_grid_time=None,
-          bar=None) -> float:
+          bar=None, checkpoint=None, start: dict | None = None) -> float:
     """Step from ``grid[0] = 0`` through every grid time to ``grid[-1]``; returns the end time.
 
     The theta-method weight is 1 (backward Euler, the Rannacher start-up) for the first
@@ -101,34 +101,23 @@ def march(grid: np.ndarray, *, theta: float, n_startup: int, max_cutbacks: int, 
       after the last halving.
 
     ``stats`` counts ``steps``, ``rejected`` (failed attempts) and ``cutbacks`` (halvings).
+    ``checkpoint(position)`` (optional) follows every snapshot after ``tau = 0``, with the
+    loop's position (a dict); ``start=position`` continues from such a position (no snapshot
+    at its time: it was made before the checkpoint).
     """
-    from gelswell.errors import SolverFailure
-    tau = 0.0
-    snapshot(tau)
-    last_snapshot, next_output = tau, 0
-    for k in range(1, len(grid)):
-        target = float(grid[k])
+    if start is None:
+        tau = 0.0
+        snapshot(tau)
+        last_snapshot, next_output, k0 = tau, 0, 1
+    else:
+        tau, last_snapshot = float(start["tau"]), float(start["last_snapshot"])
+        next_output, k0 = int(start["next_output"]), int(start["k"]) + 1
+        if bar is not None:
+            bar.update(k0 - 1)
+    for k in range(k0, len(grid)):
         th = 1.0 if k <= n_startup else theta
-        halvings = 0
-        merged = False
-        while tau < target * (1 - 1e-14):
-            dt = min(target - tau, (target - float(grid[k - 1])) / 2**halvings)
-            try:
-                outcome = attempt(k, tau, dt, th)
-            except StepRejected as exc:
-                stats["rejected"] += 1
-                halvings += 1
-                if halvings > max_cutbacks:
-                    raise SolverFailure(give_up(tau, dt, str(exc))) from None
-                stats["cutbacks"] += 1
-                continue
-            if outcome is MERGE:
-                stats["rejected"] += 1
-                merged = True
-                break
-            tau += dt
-            stats["steps"] += 1
-            accept(tau)
+        tau, merged = _grid_step(grid, k, tau, th, attempt=attempt, accept=accept,
+                                 give_up=give_up, stats=stats, max_cutbacks=max_cutbacks)
         if bar is not None:
             bar.update(1)
         if merged:
@@ -142,6 +131,34 @@ def march(grid: np.ndarray, *, theta: float, n_startup: int, max_cutbacks: int, 
         if due:
             snapshot(tau)
             last_snapshot = tau
+            if checkpoint is not None:
+                checkpoint({"k": k, "tau": tau, "next_output": next_output,
+                            "last_snapshot": last_snapshot})
     if last_snapshot < tau:
         snapshot(tau)
     return tau
+
+
+def _grid_step(grid, k, tau, th, *, attempt, accept, give_up, stats, max_cutbacks):
+    """The steps from ``tau`` to grid time ``k`` (halved on failure); (new tau, merged)."""
+    from gelswell.errors import SolverFailure
+    target = float(grid[k])
+    halvings = 0
+    while tau < target * (1 - 1e-14):
+        dt = min(target - tau, (target - float(grid[k - 1])) / 2**halvings)
+        try:
+            outcome = attempt(k, tau, dt, th)
+        except StepRejected as exc:
+            stats["rejected"] += 1
+            halvings += 1
+            if halvings > max_cutbacks:
+                raise SolverFailure(give_up(tau, dt, str(exc))) from None
+            stats["cutbacks"] += 1
+            continue
+        if outcome is MERGE:
+            stats["rejected"] += 1
+            return tau, True
+        tau += dt
+        stats["steps"] += 1
+        accept(tau)
+    return tau, False

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from gelswell.api import simulate
+from gelswell.api import resume, simulate
 from gelswell.cli.common import (
     EXIT_NOT_CONVERGED,
     add_param_args,
@@ -13,11 +13,46 @@ from gelswell.cli.common import (
     params_from_args,
     progress_wanted,
 )
-from gelswell.errors import SolverFailure
+from gelswell.errors import ParameterError, SolverFailure
 from gelswell.mpi import is_root
 
 
+def cmd_resume(args) -> int:
+    given = [name for name, v in (("--set", args.set), ("--config", args.config),
+                                  ("--hours", args.hours), ("--time-scale", args.time_scale),
+                                  ("--out", args.out)) if v]
+    if args.solver != "fem":
+        given.append("--solver")
+    if given:
+        raise ParameterError("--resume continues a run with its own parameters, end time and "
+                             "folder: drop " + ", ".join(given) + ".")
+    check_compiler_cache()
+    try:
+        res = resume(args.resume, progress=progress_wanted(args), comm=mpi_comm())
+    except SolverFailure as exc:
+        if is_root():
+            sys.stderr.write(f"gelswell run: {exc}\n")
+        return EXIT_NOT_CONVERGED
+    return _report(res, res.parameters.get("name", "run"), "fem", Path(args.resume))
+
+
+def _report(res, name: str, solver: str, out: Path) -> int:
+    if is_root():
+        for w in res.warnings:
+            sys.stderr.write(f"gelswell run: warning: {w}\n")
+        s = res.summary()
+        t95 = s["time_to_95pct_h"]
+        t95_text = f"after {t95:.3g} h" if t95 is not None else "not reached yet"
+        print(f"{name} ({solver}, time scale '{res.time_scale}'): "
+              f"final stretch {s['final_stretch']:.6f} at {s['t_end_h']:.3g} h "
+              f"(equilibrium {s['equilibrium_stretch']:.6f}); "
+              f"95 % of the change {t95_text}; outputs in {out}/")
+    return 0
+
+
 def cmd_run(args) -> int:
+    if args.resume is not None:
+        return cmd_resume(args)
     params = params_from_args(args)
     if args.time_scale:
         params = params.with_values({"numerics.time_scale": args.time_scale})
@@ -31,17 +66,7 @@ def cmd_run(args) -> int:
         if is_root():
             sys.stderr.write(f"gelswell run: {exc}\n")
         return EXIT_NOT_CONVERGED
-    if is_root():
-        for w in res.warnings:
-            sys.stderr.write(f"gelswell run: warning: {w}\n")
-        s = res.summary()
-        t95 = s["time_to_95pct_h"]
-        t95_text = f"after {t95:.3g} h" if t95 is not None else "not reached yet"
-        print(f"{params.name} ({args.solver}, time scale '{res.time_scale}'): "
-              f"final stretch {s['final_stretch']:.6f} at {s['t_end_h']:.3g} h "
-              f"(equilibrium {s['equilibrium_stretch']:.6f}); "
-              f"95 % of the change {t95_text}; outputs in {out}/")
-    return 0
+    return _report(res, params.name, args.solver, out)
 
 
 def add(sub) -> None:
@@ -51,9 +76,13 @@ def add(sub) -> None:
     add_param_args(q)
     q.add_argument("--solver", default="fem", choices=["fem", "fd"],
                    help="fem: FEniCSx mixed (u, mu) solver (default); fd: reduced J-form")
-    q.add_argument("--hours", type=float, default=20.0, help="end time in hours (default 20)")
+    q.add_argument("--hours", type=float, default=None, help="end time in hours (default 20)")
     q.add_argument("--time-scale", choices=["paper", "physical"], default=None,
                    help="mapping of tau to seconds (default: numerics.time_scale, 'paper')")
     q.add_argument("--out", metavar="DIR", help="output folder (default results/PRESET)")
-    q.add_argument("--quiet", action="store_true", help="no progress bar")
+    q.add_argument("--quiet", action="store_true", help="no progress bar (there is none "
+                   "either when stderr is not a terminal)")
+    q.add_argument("--resume", metavar="DIR", help="continue the interrupted serial fem run "
+                   "in DIR from its last checkpoint (DIR/checkpoint.npz, written at every "
+                   "profile output time), with its own parameters and end time")
     q.set_defaults(func=cmd_run)

@@ -17,7 +17,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from gelswell.errors import OutputError, ParameterError, SolverFailure
-from gelswell.fem import compat, petsc_options
+from gelswell.fem import checkpoint, compat, petsc_options
 from gelswell.fem.post import Post
 from gelswell.fem.problem import initial_state, setup
 from gelswell.fem.snes import (
@@ -27,7 +27,7 @@ from gelswell.fem.snes import (
     petsc_error_sentence,
 )
 from gelswell.model import equilibrium
-from gelswell.model.parameters import Parameters
+from gelswell.model.parameters import Parameters, from_dict
 from gelswell.results import RunRecorder, SwellingResult, outdir
 from gelswell.stepping import (
     MERGE,
@@ -38,7 +38,7 @@ from gelswell.stepping import (
     time_grid,
 )
 
-__all__ = ["OPTIONS_PREFIX", "FemRun", "solve"]
+__all__ = ["OPTIONS_PREFIX", "FemRun", "solve", "resume"]
 
 
 class FemRun:
@@ -180,27 +180,38 @@ class FemRun:
                 "(numerics.n_elements).")
 
     # ---- the run ----
-    def _march(self, bar) -> None:
+    def _march(self, bar, start) -> None:
         num = self.num
         march(self.grid, theta=num.theta, n_startup=num.n_startup,
               max_cutbacks=num.max_cutbacks, attempt=self.attempt, accept=self.accept,
               give_up=self.give_up, stats=self.stats, outputs=self.profile_tau,
-              snapshot=self.snapshot, at_grid_time=self.at_grid_time, bar=bar)
+              snapshot=self.snapshot, at_grid_time=self.at_grid_time, bar=bar,
+              checkpoint=self.checkpoint, start=start)
+
+    def checkpoint(self, position: dict) -> None:
+        """Write ``checkpoint.npz`` (serial runs into a folder; see fem/checkpoint.py)."""
+        if self.out_dir is not None and self.comm.size == 1:
+            checkpoint.save(self, position)
+
+    def _bar(self, progress: bool):
+        if not (progress and self.root):
+            return None
+        from tqdm import tqdm
+        return tqdm(total=len(self.grid) - 1, desc=f"fem {self.params.name}", unit="step",
+                    leave=False)
 
     def _save(self, res) -> None:
         if self.root and self.out_dir is not None:
             res.save(self.out_dir)
 
-    def execute(self, progress: bool = False) -> SwellingResult | None:
-        """March to the end time; the result on rank 0 (None elsewhere), saved to ``out_dir``."""
-        self.record(0.0)
-        bar = None
-        if progress and self.root:
-            from tqdm import tqdm
-            bar = tqdm(total=len(self.grid) - 1, desc=f"fem {self.params.name}", unit="step",
-                       leave=False)
+    def execute(self, progress: bool = False, start: dict | None = None) -> SwellingResult | None:
+        """March to the end time (from the checkpoint position ``start`` if given); the
+        result on rank 0 (None elsewhere), saved to ``out_dir``."""
+        if start is None:
+            self.record(0.0)
+        bar = self._bar(progress)
         try:
-            self._march(bar)
+            self._march(bar, start)
         except SolverFailure as exc:
             exc.result = self.result(False, str(exc))
             self._save(exc.result)
@@ -221,6 +232,8 @@ class FemRun:
         self._check_late_options()
         res = self.result(True)
         self._save(res)
+        if self.root and self.out_dir is not None:
+            (self.out_dir / checkpoint.NAME).unlink(missing_ok=True)   # complete: not needed
         return res
 
     def _save_stopped(self, exc) -> None:
@@ -264,3 +277,24 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     return FemRun(params, tau_end, seconds_per_tau=seconds_per_tau, out_dir=out_dir, comm=comm,
                   petsc_options=petsc_options, xdmf=xdmf,
                   profile_tau=profile_tau).execute(progress)
+
+
+def resume(out_dir, *, progress: bool = False, comm=None) -> SwellingResult | None:
+    """Continue the interrupted serial run whose checkpoint is in ``out_dir`` (see
+    fem/checkpoint.py) to its end time; the same result as the uninterrupted run."""
+    comm = comm or MPI.COMM_WORLD
+    if comm.size != 1:
+        raise ParameterError("--resume works in serial runs only (checkpoints are written "
+                             "by serial runs): run it without mpirun.")
+    data = checkpoint.load(out_dir)
+    meta = data["meta"]
+    params = from_dict(meta["parameters"])
+    run = FemRun(params, meta["tau_end"], seconds_per_tau=meta["seconds_per_tau"],
+                 out_dir=out_dir, comm=comm, xdmf=meta["xdmf"],
+                 profile_tau=data["profile_tau"])
+    start = checkpoint.restore(run, data)
+    if run.xdmf_file is not None:
+        run.late_warnings.append(
+            f"resumed at t = {start['tau'] * run.seconds_per_tau / 3600:.6g} h: fields.xdmf "
+            "holds the output times from there on only.")
+    return run.execute(progress, start=start)

@@ -318,6 +318,17 @@ def apply_values(base: Parameters, values: Mapping[str, Any], *,
     return Parameters(**kwargs, name=name or base.name)
 
 
+def from_dict(d: Mapping[str, Any]) -> Parameters:
+    """The Parameters of a :meth:`Parameters.to_dict` (as a summary.json stores it)."""
+    values = {k: v for k, v in d.items() if k != "name"}
+    if values.get("membrane.law", "none") == "none":
+        values.pop("membrane.G_m", None)
+        values.pop("membrane.h", None)
+    if values.get("geometry.shape", "sphere") != "cylinder":
+        values.pop("geometry.axial", None)
+    return apply_values(Parameters(), values, name=d.get("name", "custom"))
+
+
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Flat ``{"section.name": value}`` from a TOML file with tables per section."""
     path = Path(path)
@@ -365,6 +376,6 @@ def parse_set(items: list[str] | None) -> dict[str, str]:
 
 __all__ = [
     "K_B", "Material", "Geometry", "Membrane", "Numerics", "Parameters", "ParameterError",
-    "read_toml", "parse_set", "split_key", "apply_values",
+    "read_toml", "parse_set", "split_key", "apply_values", "from_dict",
     "MEMBRANE_LAWS", "TIME_SCALES",
 ]
