@@ -1,0 +1,278 @@
+"""Fault injection: the CLI as a user runs it (a fresh process each), fed hostile input,
+interrupted, killed, given a full disk or a file as its output folder, and under mpirun.
+
+Every probe asserts the documented exit status (docs/robustness.md), one sentence on stderr
+and no traceback, within a timeout (no hang), and that no file is corrupted or mixed with
+the files of another run.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gelswell.model import equilibrium
+from gelswell.model.presets import preset
+from gelswell.results import read_history_csv
+
+ROOT = Path(__file__).resolve().parent.parent
+UNDER_MPI = int(os.environ.get("OMPI_COMM_WORLD_SIZE", "1")) > 1
+pytestmark = pytest.mark.skipif(UNDER_MPI, reason="starts its own processes and mpirun")
+
+
+def _env(**extra) -> dict:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
+    env["PYTHONPATH"] = str(ROOT / "src")
+    env.update(extra)
+    return env
+
+
+def gelswell(*args, timeout: float = 120, env=None, cwd=None, mpi: int = 0):
+    cmd = [sys.executable, "-m", "gelswell", *map(str, args)]
+    if mpi:
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-n", str(mpi), *cmd]
+    return subprocess.run(cmd, env=env or _env(), cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def start(*args, env=None):
+    return subprocess.Popen([sys.executable, "-m", "gelswell", *map(str, args)],
+                            env=env or _env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def one_sentence(err: str) -> str:
+    assert "Traceback" not in err, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert lines[0].rstrip().endswith((".", ")")), err
+    return lines[0]
+
+
+def no_temporary_files(folder: Path) -> None:
+    left = [p.name for p in folder.iterdir() if p.name.endswith(".tmp")]
+    assert not left, left
+
+
+# ------------------------------------------------------------------ bad input, exit 2 ----
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("faults")
+    (d / "a_file").write_text("x\n")
+    (d / "latin1.toml").write_bytes(b"[material]\nchi0 = 0.5 # \xe9\xff\n")
+    (d / "folder.toml").mkdir()
+    (d / "data_folder").mkdir()
+    return d
+
+
+BAD_INPUT = {
+    "equilibrium chi0=1000": (["equilibrium", "--set", "material.chi0=1000"],
+                              "no equilibrium"),
+    "equilibrium N=1e-40": (["equilibrium", "--set", "material.N=1e-40"], "no equilibrium"),
+    "equilibrium N=1e40": (["equilibrium", "--set", "material.N=1e40"],
+                           "cannot be resolved in double precision"),
+    "n_steps=1": (["run", "--set", "numerics.n_steps=1", "--out", "{d}/o"], "n_steps"),
+    "first_step=1e-300": (["run", "--set", "numerics.first_step=1e-300", "--out", "{d}/o"],
+                          "first_step"),
+    "first_step past the end": (["run", "--hours", "0.01", "--set", "numerics.first_step=1",
+                                 "--out", "{d}/o"], "not shorter than the run"),
+    "--hours inf": (["run", "--hours", "inf", "--out", "{d}/o"], "inf h"),
+    "--hours -1": (["run", "--hours", "-1", "--out", "{d}/o"], "-1.0 h"),
+    "TOML folder": (["equilibrium", "--config", "{d}/folder.toml"], "is a folder"),
+    "TOML not UTF-8": (["equilibrium", "--config", "{d}/latin1.toml"], "UTF-8"),
+    "--config ''": (["equilibrium", "--config", ""], "--config ''"),
+    "--preset ''": (["equilibrium", "--preset", ""], "--preset ''"),
+    "1_000": (["run", "--set", "numerics.n_steps=1_000", "--out", "{d}/o"], "underscores"),
+    "J0 above equilibrium": (["run", "--set", "material.J0=40", "--out", "{d}/o"],
+                             "equilibrium swelling ratio"),
+    "fd with n_elements": (["run", "--solver", "fd", "--set", "numerics.n_elements=40",
+                            "--out", "{d}/o"], "numerics.fd_points"),
+    "snes_type foo": (["run", "--hours", "0.1", "--out", "{d}/o", "-gelswell_snes_type", "foo"],
+                      "-gelswell_snes_type foo"),
+    "snes_monitr": (["run", "--hours", "0.1", "--out", "{d}/o", "-gelswell_snes_monitr"],
+                    "-gelswell_snes_monitr is not used"),
+    "fit data folder": (["fit", "{d}/data_folder", "--fit", "material.chi0", "--out", "{d}/f"],
+                        "is a folder"),
+    "run --out file": (["run", "--out", "{d}/a_file"], "not a folder"),
+    "run fd --out file": (["run", "--solver", "fd", "--out", "{d}/a_file"], "not a folder"),
+    "run --out /proc/x": (["run", "--out", "/proc/x"], "/proc/x"),
+    "fit --out /proc/x": (["fit", str(ROOT / "demos/data/free.csv"), "--fit", "material.chi0",
+                           "--out", "/proc/x"], "/proc/x"),
+    "sweep --out file": (["sweep", "--param", "material.chi0", "--values", "0.5", "--out",
+                          "{d}/a_file"], "not a folder"),
+    "paper --out file": (["paper", "--quick", "--out", "{d}/a_file"], "not a folder"),
+    "linear --out file": (["linear", "--initial-radius", "1", "--final-radius", "1.5", "--D",
+                           "1e-9", "--out", "{d}/a_file"], "not a folder"),
+}
+
+
+@pytest.mark.parametrize("name", list(BAD_INPUT))
+def test_bad_input_is_one_sentence_and_exit_2(name, files):
+    args, words = BAD_INPUT[name]
+    t0 = time.perf_counter()
+    proc = gelswell(*[a.replace("{d}", str(files)) for a in args], timeout=60)
+    line = one_sentence(proc.stderr)
+    assert proc.returncode == 2, proc.stderr
+    assert words in line, line
+    assert time.perf_counter() - t0 < 30   # refused before computing
+
+
+def test_unwritable_compiler_cache(tmp_path):
+    proc = gelswell("run", "--hours", "0.1", "--out", tmp_path / "o",
+                    env=_env(XDG_CACHE_HOME="/proc"))
+    assert proc.returncode == 2
+    assert "compiler cache" in one_sentence(proc.stderr)
+
+
+def test_broken_pipe_exits_quietly():
+    p = start("equilibrium", "--json")
+    p.stdout.close()                       # the reader is gone before the first line
+    err = p.stderr.read()
+    assert p.wait(timeout=60) == 141
+    assert err == ""
+
+
+def test_no_progress_bar_into_a_log(tmp_path):
+    proc = gelswell("run", "--solver", "fd", "--hours", "2", "--out", tmp_path / "o")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""               # stderr is a pipe, not a terminal: no bar
+
+
+# ------------------------------------------------------------------------- MPI ----
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
+def test_mpi_file_as_out_ends_with_one_message(files):
+    proc = gelswell("run", "--preset", "free", "--hours", "2", "--out", files / "a_file",
+                    mpi=2, timeout=90)
+    assert proc.returncode != 0
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.count("exists and is not a folder") == 1, proc.stderr
+
+
+# --------------------------------------------------------- interrupts and folders ----
+def _other_run(folder: Path) -> None:
+    """The files of another, complete run, and a file of the user's."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "summary.json").write_text(json.dumps(
+        {"complete": True, "parameters": {"name": "membrane-2.24MPa"}}))
+    (folder / "history.csv").write_text("time_s\n1.0\n")
+    (folder / "notes.txt").write_text("mine\n")
+
+
+def _wait_for(path: Path, proc, timeout: float = 60) -> None:
+    t0 = time.perf_counter()
+    while not path.exists():
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.perf_counter() - t0 < timeout
+        time.sleep(0.05)
+
+
+def _consistent(folder: Path) -> tuple[dict, dict]:
+    s = json.loads((folder / "summary.json").read_text())
+    h = read_history_csv(folder / "history.csv")
+    assert s["parameters"]["name"] == "free"
+    assert (folder / "notes.txt").read_text() == "mine\n"
+    assert np.all(np.isfinite(h["stretch"])) and np.all(np.diff(h["tau"]) > 0)
+    with np.load(folder / "profiles.npz") as z:
+        assert "rho" in z.files
+    no_temporary_files(folder)
+    return s, h
+
+
+LONG_RUN = ["run", "--quiet", "--set", "numerics.n_steps=1200"]   # about 6 s
+
+
+@pytest.mark.parametrize("sig,status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_interrupt_keeps_history_and_summary(tmp_path, sig, status):
+    out = tmp_path / "o"
+    _other_run(out)
+    p = start(*LONG_RUN, "--out", out)
+    _wait_for(out / "checkpoint.npz", p)   # after the first profile output time
+    time.sleep(0.5)
+    p.send_signal(sig)
+    assert p.wait(timeout=60) == status
+    one_sentence(p.stderr.read())
+    s, h = _consistent(out)
+    assert s["complete"] is False and sig.name in s["message"]
+    assert s["tau_end"] == pytest.approx(h["tau"][-1], rel=1e-15)
+
+
+def test_sigkill_then_resume_gives_the_uninterrupted_history(tmp_path):
+    ref, out = tmp_path / "ref", tmp_path / "o"
+    p = start(*LONG_RUN, "--out", out)
+    _wait_for(out / "checkpoint.npz", p)
+    time.sleep(1.0)
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=60)
+    assert gelswell(*LONG_RUN, "--out", ref).returncode == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["complete"] is False                 # the last periodic summary says so
+    proc = gelswell("run", "--resume", out)
+    assert proc.returncode == 0, proc.stderr
+    a, b = read_history_csv(ref / "history.csv"), read_history_csv(out / "history.csv")
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_allclose(b[k], a[k], rtol=1e-10, atol=1e-300, err_msg=k)
+    assert json.loads((out / "summary.json").read_text())["complete"] is True
+    assert not (out / "checkpoint.npz").exists()
+
+
+def test_resume_without_checkpoint(tmp_path):
+    proc = gelswell("run", "--resume", tmp_path)
+    assert proc.returncode == 2
+    assert "no checkpoint" in one_sentence(proc.stderr)
+
+
+def test_run_into_the_folder_of_another_run_clears_its_files(tmp_path):
+    out = tmp_path / "o"
+    _other_run(out)
+    (out / "fields.h5").write_text("old")
+    proc = gelswell("run", "--solver", "fd", "--hours", "2", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    s, _ = _consistent(out)
+    assert s["complete"] is True
+    assert not (out / "fields.h5").exists()       # the fd solver writes none: the old is gone
+
+
+# ------------------------------------------------------------------- full disk ----
+@pytest.fixture
+def tiny_disk(tmp_path):
+    if os.geteuid() != 0:
+        pytest.skip("mounting a tmpfs needs root")
+    d = tmp_path / "tiny"
+    d.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(d)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    yield d
+    subprocess.run(["umount", str(d)], capture_output=True)
+
+
+@pytest.mark.parametrize("solver", ["fem", "fd"])
+def test_full_disk_is_one_sentence(tiny_disk, solver):
+    proc = gelswell("run", "--solver", solver, "--hours", "2", "--out", tiny_disk / "o")
+    assert proc.returncode == 2
+    assert "free space" in one_sentence(proc.stderr)
+
+
+# --------------------------------------------------------------------- ringing ----
+def test_crank_nicolson_ringing_is_damped(tmp_path):
+    proc = gelswell("run", "--preset", "free", "--hours", "2", "--set",
+                    "numerics.n_elements=40", "--set", "numerics.n_steps=60", "--set",
+                    "geometry.a=1e-9", "--out", tmp_path)
+    root = equilibrium.solve(preset("free")).stretch
+    s = json.loads((tmp_path / "summary.json").read_text())
+    if proc.returncode == 0:
+        assert abs(s["final_stretch"] - root) < 1e-4
+        assert any("ringing" in w for w in s["warnings"])
+    else:
+        assert proc.returncode == 3 and "oscillates" in proc.stderr
+    assert math.isfinite(s["final_stretch"])
