@@ -85,8 +85,9 @@ def print_table(rows: list[tuple[str, str, str]]) -> None:
 
 
 def check_out(path, clear_run_files: bool = False) -> Path:
-    """The output folder ``path``, checked before any computation (made if missing,
-    writable; with ``clear_run_files`` the files of an earlier run removed); every rank
-    raises the same one-sentence OutputError if it cannot be used."""
+    """The output folder ``path``, checked before any computation (a folder, or one that
+    can be made: it is not made here; writable; with ``clear_run_files`` the files of an
+    earlier run removed); every rank raises the same one-sentence OutputError if it cannot
+    be used."""
     from gelswell.results.outdir import RUN_FILES, prepare
-    return prepare(path, clear_files=RUN_FILES if clear_run_files else ())
+    return prepare(path, clear_files=RUN_FILES if clear_run_files else (), make=False)

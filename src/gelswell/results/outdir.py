@@ -14,6 +14,7 @@ from __future__ import annotations
 import errno
 import os
 import shutil
+import tempfile
 from pathlib import Path
 
 from gelswell.errors import OutputError
@@ -34,10 +35,28 @@ def _describe(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
 
 
-def check(out: Path, need_bytes: int = 0) -> str | None:
-    """Why ``out`` cannot take the outputs (one sentence), or None; makes the folder."""
+def _check_creatable(out: Path) -> str | None:
+    """Why the missing folder ``out`` could not be made (one sentence), or None; a probe
+    folder is made (and removed) in its nearest existing ancestor, nothing is left."""
+    parent = out.absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        return f"cannot create the output folder {str(out)!r} ({str(parent)!r} is a file)."
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".gelswell-probe-", dir=parent))
+    except OSError as exc:
+        return f"cannot create the output folder {str(out)!r} ({_describe(exc)})."
+    return None
+
+
+def check(out: Path, need_bytes: int = 0, make: bool = True) -> str | None:
+    """Why ``out`` cannot take the outputs (one sentence), or None; makes the folder
+    (with ``make=False`` only checks that it could be made, if it is missing)."""
     if out.exists() and not out.is_dir():
         return f"the output folder {str(out)!r} exists and is not a folder."
+    if not make and not out.exists():
+        return _check_creatable(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -77,17 +96,18 @@ def clear(out: Path, names=RUN_FILES) -> None:
 
 
 def prepare(out_dir, *, need_bytes: int = 0, clear_files=RUN_FILES, comm=None,
-            root_only: bool = True) -> Path:
+            root_only: bool = True, make: bool = True) -> Path:
     """Check ``out_dir`` (see :func:`check`) and clear ``clear_files``; every rank of
     ``comm`` (default: the launched ranks) raises the same :class:`OutputError` if it
-    cannot be used.  ``root_only``: only rank 0 touches the folder."""
+    cannot be used.  ``root_only``: only rank 0 touches the folder; ``make=False``: a
+    missing folder is not made, only checked to be makeable."""
     out = Path(out_dir)
     message = None
     root = is_root(comm) if comm is not None else _launched_root()
     if root or not root_only:
         try:
-            message = check(out, need_bytes)
-            if message is None and clear_files:
+            message = check(out, need_bytes, make)
+            if message is None and clear_files and out.is_dir():
                 clear(out, clear_files)
         except OutputError as exc:
             message = str(exc)
