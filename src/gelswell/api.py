@@ -123,19 +123,31 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
     return res
 
 
+#: ringing left at the end of a run above this stretch amplitude is a failure (exit 3)
+RINGING_FAIL_AMPLITUDE = 1e-4
+
+
 def check_ringing(res: SwellingResult, out_dir=None) -> None:
-    """Raise :class:`SolverFailure` if the stretch of the last steps alternates up and down
-    by more than :data:`gelswell.stepping.RINGING_TOL` (Crank-Nicolson ringing that was not
-    damped): the final stretch would be off by about the amplitude."""
+    """Look for Crank-Nicolson ringing left at the end of a run: the last steps' stretch
+    increments alternating in sign, each above :data:`gelswell.stepping.RINGING_TOL`.  An
+    amplitude above :data:`RINGING_FAIL_AMPLITUDE` (the final stretch is off by about that
+    much) raises :class:`SolverFailure`; a smaller one is recorded as
+    ``stats["ringing_amplitude_at_end"]``."""
     amp = ringing_amplitude(res.stretch)
     if amp is None:
+        return
+    save = out_dir is not None and is_root()
+    if amp <= RINGING_FAIL_AMPLITUDE:
+        res.stats["ringing_amplitude_at_end"] = amp
+        if save:
+            res.save_summary(out_dir)
         return
     res.complete = False
     res.message = (f"the surface stretch oscillates from step to step at the end of the run "
                    f"(amplitude {amp:.3g}): the steps are too large for theta = "
                    f"{res.parameters.get('numerics.theta')}; use numerics.theta=1 or more "
                    "numerics.n_steps.")
-    if out_dir is not None and is_root():
+    if save:
         res.save(out_dir)
     raise SolverFailure(res.message, res)
 

@@ -101,11 +101,25 @@ class FemRun:
             self._check_space()
             for f in self.post.funcs.values():
                 self.xdmf_file.write_function(f, tau * self.seconds_per_tau / 3600.0)
-        if self.out_dir is not None and tau > 0 and self.root:
+        if self.out_dir is not None and tau > 0:
+            self._save_progress(tau)
+
+    def _save_progress(self, tau: float) -> None:
+        """The files as far as the run has come (rank 0); every rank stops if they cannot
+        be written (a verdict shared before the next collective call)."""
+        message = None
+        if self.root:
             hours = tau * self.seconds_per_tau / 3600.0
-            self.result(False, f"in progress at t = {hours:.6g} h, or stopped there without "
-                        "a word (killed): written at every profile output time").save(
-                            self.out_dir)
+            try:
+                self.result(False, f"in progress at t = {hours:.6g} h, or stopped there "
+                            "without a word (killed): written at every profile output "
+                            "time").save(self.out_dir)
+            except OutputError as exc:
+                message = str(exc)
+        if self.comm.size > 1:
+            message = self.comm.bcast(message, root=0)
+        if message:
+            raise OutputError(message)
 
     def _check_space(self) -> None:
         """Stop (OutputError, on every rank) before an XDMF write that the disk cannot take:
