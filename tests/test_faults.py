@@ -276,3 +276,13 @@ def test_crank_nicolson_ringing_is_damped(tmp_path):
     else:
         assert proc.returncode == 3 and "oscillates" in proc.stderr
     assert math.isfinite(s["final_stretch"])
+
+
+def test_ringing_left_at_the_end_is_a_failure(tmp_path):
+    # the fd solver does not damp: its ringing is caught by simulate() (exit 3)
+    proc = gelswell("run", "--solver", "fd", "--preset", "free", "--hours", "2", "--set",
+                    "numerics.n_steps=60", "--set", "geometry.a=1e-9", "--out", tmp_path)
+    assert proc.returncode == 3
+    assert "Traceback" not in proc.stderr and "oscillates" in proc.stderr
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["complete"] is False and "oscillates" in s["message"]
