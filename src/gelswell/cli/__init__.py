@@ -11,6 +11,7 @@ import importlib
 import os
 import signal
 import sys
+import threading
 
 from gelswell import __version__
 from gelswell.cli.common import EXIT_BAD_INPUT, EXIT_NOT_CONVERGED, Parser  # noqa: F401
@@ -74,8 +75,10 @@ def main(argv: list[str] | None = None) -> int:
         opts = PETSc.Options()
         for k, v in petsc.items():
             opts[PETSC_PREFIX[1:] + k] = v
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+    handlers = threading.current_thread() is threading.main_thread()
+    if handlers:   # SIGTERM as SIGINT: a run keeps what it computed (complete: false)
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+        previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         return int(args.func(args) or 0)
     except (ParameterError, EquilibriumError) as exc:
@@ -91,8 +94,9 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 141
     finally:
-        signal.signal(signal.SIGTERM, previous)
-        signal.signal(signal.SIGINT, previous_int)
+        if handlers:
+            signal.signal(signal.SIGTERM, previous)
+            signal.signal(signal.SIGINT, previous_int)
         if petsc:   # in-process callers (tests) must not inherit this command's options
             for k in petsc:
                 opts.delValue(PETSC_PREFIX[1:] + k)
