@@ -60,8 +60,9 @@ def cmd_run(args) -> int:
     if args.solver == "fem":
         check_compiler_cache()
     try:
+        extra = {"xdmf": False} if args.no_fields and args.solver == "fem" else {}
         res = simulate(params, solver=args.solver, hours=args.hours, out_dir=out,
-                       progress=progress_wanted(args), comm=mpi_comm())
+                       progress=progress_wanted(args), comm=mpi_comm(), **extra)
     except SolverFailure as exc:
         if is_root():
             sys.stderr.write(f"gelswell run: {exc}\n")
@@ -82,6 +83,8 @@ def add(sub) -> None:
     q.add_argument("--out", metavar="DIR", help="output folder (default results/PRESET)")
     q.add_argument("--quiet", action="store_true", help="no progress bar (there is none "
                    "either when stderr is not a terminal)")
+    q.add_argument("--no-fields", action="store_true", help="fem: no fields.xdmf/fields.h5 "
+                   "(the one output HDF5 writes as the run goes, not whole-or-nothing)")
     q.add_argument("--resume", metavar="DIR", help="continue the interrupted serial fem run "
                    "in DIR from its last checkpoint (DIR/checkpoint.npz, written at every "
                    "profile output time), with its own parameters and end time")
