@@ -286,3 +286,22 @@ def test_ringing_left_at_the_end_is_a_failure(tmp_path):
     assert "Traceback" not in proc.stderr and "oscillates" in proc.stderr
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["complete"] is False and "oscillates" in s["message"]
+
+
+def test_write_atomic_keeps_the_old_file_on_a_full_disk(tiny_disk):
+    from gelswell.errors import OutputError
+    from gelswell.results.outdir import write_atomic
+    target = tiny_disk / "summary.json"
+    write_atomic(target, lambda fh: fh.write("old"))
+    with pytest.raises(OutputError, match="the disk is full"):
+        write_atomic(target, lambda fh: fh.write("x" * 200_000))
+    assert target.read_text() == "old"            # the old file whole, no partial new one
+    no_temporary_files(tiny_disk)
+
+
+def test_ringing_amplitude():
+    from gelswell.stepping import ringing_amplitude
+    assert ringing_amplitude([3.18299, 3.19415] * 3) == pytest.approx(0.01116)
+    assert ringing_amplitude(np.linspace(1, 3, 10)) is None           # monotone swelling
+    assert ringing_amplitude([1.0, 1 + 1e-9, 1.0, 1 + 1e-9, 1.0, 1 + 1e-9]) is None  # round-off
+    assert ringing_amplitude([1.0, 1.1, 1.0]) is None                 # too few steps
