@@ -305,3 +305,12 @@ def test_ringing_amplitude():
     assert ringing_amplitude(np.linspace(1, 3, 10)) is None           # monotone swelling
     assert ringing_amplitude([1.0, 1 + 1e-9, 1.0, 1 + 1e-9, 1.0, 1 + 1e-9]) is None  # round-off
     assert ringing_amplitude([1.0, 1.1, 1.0]) is None                 # too few steps
+
+
+def test_fd_points_sets_the_fd_grid(tmp_path):
+    proc = gelswell("run", "--solver", "fd", "--hours", "2", "--set", "numerics.fd_points=50",
+                    "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((tmp_path / "summary.json").read_text())["stats"]["n_points"] == 50
+    proc = gelswell("run", "--set", "numerics.fd_points=50", "--out", tmp_path / "fem")
+    assert proc.returncode == 2 and "numerics.n_elements" in one_sentence(proc.stderr)

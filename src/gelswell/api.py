@@ -80,6 +80,10 @@ def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: 
         raise ParameterError(
             f"numerics.n_elements = {num.n_elements!r} sets the FEM mesh, which the fd solver "
             f"does not use: set numerics.fd_points (now {num.fd_points}) instead.")
+    if solver == "fem" and num.fd_points != Numerics().fd_points:
+        raise ParameterError(
+            f"numerics.fd_points = {num.fd_points!r} sets the fd solver's grid, which the fem "
+            f"solver does not use: set numerics.n_elements (now {num.n_elements}) instead.")
 
 
 def _out_bytes(params: Parameters, solver: str) -> int:
