@@ -12,7 +12,9 @@ import ufl
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from gelswell.errors import ParameterError
 from gelswell.fem import compat
+from gelswell.fem.petsc_options import unused as unused_options
 
 OPTIONS_PREFIX = "gelswell_"
 #: Newton iterates keep J above 1 + GUARD_FRACTION (J0 - 1) (see DomainGuard)
@@ -113,12 +115,32 @@ def set_default_options(prefix: str, defaults: dict, overrides: dict | None):
         before[k] = opts.getString(prefix + k) if opts.hasName(prefix + k) else None
         opts[prefix + k] = v
 
-    def restore() -> None:
+    def restore() -> None:   # idempotent
         for k, old in before.items():
             opts.delValue(prefix + k)
             if old is not None:
                 opts[prefix + k] = old
+        before.clear()
     return restore
+
+
+#: options that PETSc reads only when the first step is solved (checked at the end of the run)
+LATE_OPTIONS = ("mat_",)
+
+
+def given_options(prefix: str = OPTIONS_PREFIX) -> str:
+    """The options under ``prefix`` in PETSc's database that differ from the defaults, as
+    command-line text."""
+    items = PETSc.Options().getAll().items()
+    return " ".join(f"-{k}" + (f" {v}" if v not in (None, "") else "")
+                    for k, v in items if k.startswith(prefix)
+                    and str(DEFAULT_PETSC_OPTIONS.get(k[len(prefix):])) != str(v))
+
+
+def petsc_error_sentence(exc) -> str:
+    """One sentence for a PETSc error raised by the solver's options."""
+    return (f"PETSc refused the solver's options (PETSc error {getattr(exc, 'ierr', exc)}: an "
+            f"unknown type or value) among: {given_options() or '(none)'}.")
 
 
 def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None):
@@ -134,8 +156,22 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None):
     # stol = 0: a step shortened by the domain guard must not count as convergence
     snes.setTolerances(rtol=numerics.snes_rtol, atol=numerics.snes_atol, stol=0.0,
                        max_it=numerics.snes_max_it)
-    snes.setFromOptions()
-    restore()   # the run's own options are read; the next run starts from the defaults
+    # the run's own options leave the database when the run ends (callbacks.restore_options;
+    # the mat_ options are read only at the first factorisation)
+    problem.restore_options = restore
+    try:
+        snes.setFromOptions()
+    except PETSc.Error as exc:
+        restore()
+        raise ParameterError(petsc_error_sentence(exc)) from None
+    left = unused_options(OPTIONS_PREFIX, skip=LATE_OPTIONS)
+    if left:
+        restore()
+        raise ParameterError(
+            "PETSc option" + ("s " if len(left) > 1 else " ")
+            + ", ".join(f"-{OPTIONS_PREFIX}{k}" for k in left)
+            + (" are" if len(left) > 1 else " is") + " not used by the solver (check the "
+            "spelling; -help lists the options).")
     J0 = prob.J0
     guard = DomainGuard(prob, 1.0 + GUARD_FRACTION * (J0 - 1.0), comm, numerics.quadrature_degree)
     snes.setLineSearchPreCheck(guard)

@@ -8,23 +8,37 @@ says at which time, and the partial result is saved.
 """
 from __future__ import annotations
 
+import shutil
 import time as _time
 from pathlib import Path
 
 import numpy as np
 from mpi4py import MPI
+from petsc4py import PETSc
 
-from gelswell.errors import SolverFailure
-from gelswell.fem import compat
+from gelswell.errors import OutputError, ParameterError, SolverFailure
+from gelswell.fem import checkpoint, compat, petsc_options
 from gelswell.fem.post import Post
 from gelswell.fem.problem import initial_state, setup
-from gelswell.fem.snes import OPTIONS_PREFIX, continuation_solve, create_snes
+from gelswell.fem.snes import (
+    OPTIONS_PREFIX,
+    continuation_solve,
+    create_snes,
+    petsc_error_sentence,
+)
 from gelswell.model import equilibrium
-from gelswell.model.parameters import Parameters
-from gelswell.results import RunRecorder, SwellingResult
-from gelswell.stepping import MERGE, StepRejected, march, output_times, time_grid
+from gelswell.model.parameters import Parameters, from_dict
+from gelswell.results import RunRecorder, SwellingResult, outdir
+from gelswell.stepping import (
+    MERGE,
+    StepRejected,
+    march,
+    output_times,
+    ringing_amplitude,
+    time_grid,
+)
 
-__all__ = ["OPTIONS_PREFIX", "FemRun", "solve"]
+__all__ = ["OPTIONS_PREFIX", "FemRun", "solve", "resume"]
 
 
 class FemRun:
@@ -55,6 +69,10 @@ class FemRun:
         self.flux_consistent = 0.0
         self.flux_pointwise = 0.0
         self.stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0}
+        self.damped_from = None   # tau from which ringing is damped by backward Euler
+        self.late_warnings: list[str] = []
+        if self.out_dir is not None and self.root:
+            outdir.reserve(self.out_dir)
         self.xdmf_file = self._open_xdmf() if xdmf else None
 
     def _open_xdmf(self):
@@ -80,22 +98,64 @@ class FemRun:
         if self.root:
             self.run.snapshot(tau, data)
         if self.xdmf_file is not None:
+            self._check_space()
             for f in self.post.funcs.values():
                 self.xdmf_file.write_function(f, tau * self.seconds_per_tau / 3600.0)
+        if self.out_dir is not None and tau > 0:
+            self._save_progress(tau)
+
+    def _save_progress(self, tau: float) -> None:
+        """The files as far as the run has come (rank 0); every rank stops if they cannot
+        be written (a verdict shared before the next collective call)."""
+        message = None
+        if self.root:
+            hours = tau * self.seconds_per_tau / 3600.0
+            try:
+                self.result(False, f"in progress at t = {hours:.6g} h, or stopped there "
+                            "without a word (killed): written at every profile output "
+                            "time").save(self.out_dir)
+            except OutputError as exc:
+                message = str(exc)
+        if self.comm.size > 1:
+            message = self.comm.bcast(message, root=0)
+        if message:
+            raise OutputError(message)
+
+    def _check_space(self) -> None:
+        """Stop (OutputError, on every rank) before an XDMF write that the disk cannot take:
+        HDF5 on a full disk floods stderr and may crash the process."""
+        need = 8 * sum(f.x.array.size for f in self.post.funcs.values()) * self.comm.size
+        message = None
+        if self.root:
+            free = shutil.disk_usage(self.out_dir).free
+            if free < 2 * need + outdir.MARGIN_BYTES:
+                message = (f"the disk of {str(self.out_dir)!r} is full ({free / 1024:.0f} KiB "
+                           "free): the run stopped there, and summary.json (complete: false) "
+                           "says how far history.csv and profiles.npz go.")
+        message = self.comm.bcast(message, root=0)
+        if message:
+            raise OutputError(message)
 
     def result(self, complete: bool, message: str = "") -> SwellingResult | None:
         if not self.root:
             return None
-        return self.run.result(self.post.coord, complete, message, dict(
+        res = self.run.result(self.post.coord, complete, message, dict(
             self.stats, wall_s=_time.perf_counter() - self.wall0,
             newton_step_halvings=self.guard.halvings,
             flux_integral_pointwise=self.flux_pointwise, mpi_size=self.comm.size))
+        res.warnings.extend(self.late_warnings)
+        if self.damped_from is not None:
+            res.warnings.append(
+                f"Crank-Nicolson ringing (the stretch alternating up and down from step to "
+                f"step) was damped by backward-Euler steps from tau = {self.damped_from:.6g} "
+                "on; more numerics.n_steps avoid it.")
+        return res
 
     # ---- the callbacks of stepping.march ----
     def attempt(self, k, tau, dt, th):
         prob = self.prob
         prob.dt.value = dt
-        prob.theta.value = th
+        prob.theta.value = 1.0 if self.damped_from is not None else th
         prob.w.x.array[:] = prob.w_n.x.array
         ok, reason, its = continuation_solve(self.snes, self.x, prob.w, prob.bcs, prob.mu_b,
                                              self.mu_start, self.comm)
@@ -115,6 +175,11 @@ class FemRun:
 
     def accept(self, tau) -> None:
         self.record(tau)
+        if self.damped_from is None and ringing_amplitude(self.run.hist["stretch"]) is not None:
+            # Crank-Nicolson is not L-stable: on steps much longer than the local relaxation
+            # time it alternates about the solution; backward Euler damps that at once.
+            self.damped_from = tau
+            self.stats["ringing_damped_from_tau"] = tau
 
     def at_grid_time(self, tau) -> None:
         self.stats.setdefault("first_step", self.run.hist["tau"][1])
@@ -129,30 +194,48 @@ class FemRun:
                 "(numerics.n_elements).")
 
     # ---- the run ----
-    def _march(self, bar) -> None:
+    def _march(self, bar, start) -> None:
         num = self.num
         march(self.grid, theta=num.theta, n_startup=num.n_startup,
               max_cutbacks=num.max_cutbacks, attempt=self.attempt, accept=self.accept,
               give_up=self.give_up, stats=self.stats, outputs=self.profile_tau,
-              snapshot=self.snapshot, at_grid_time=self.at_grid_time, bar=bar)
+              snapshot=self.snapshot, at_grid_time=self.at_grid_time, bar=bar,
+              checkpoint=self.checkpoint, start=start)
+
+    def checkpoint(self, position: dict) -> None:
+        """Write ``checkpoint.npz`` (serial runs into a folder; see fem/checkpoint.py)."""
+        if self.out_dir is not None and self.comm.size == 1:
+            checkpoint.save(self, position)
+
+    def _bar(self, progress: bool):
+        if not (progress and self.root):
+            return None
+        from tqdm import tqdm
+        return tqdm(total=len(self.grid) - 1, desc=f"fem {self.params.name}", unit="step",
+                    leave=False)
 
     def _save(self, res) -> None:
         if self.root and self.out_dir is not None:
             res.save(self.out_dir)
 
-    def execute(self, progress: bool = False) -> SwellingResult | None:
-        """March to the end time; the result on rank 0 (None elsewhere), saved to ``out_dir``."""
-        self.record(0.0)
-        bar = None
-        if progress and self.root:
-            from tqdm import tqdm
-            bar = tqdm(total=len(self.grid) - 1, desc=f"fem {self.params.name}", unit="step",
-                       leave=False)
+    def execute(self, progress: bool = False, start: dict | None = None) -> SwellingResult | None:
+        """March to the end time (from the checkpoint position ``start`` if given); the
+        result on rank 0 (None elsewhere), saved to ``out_dir``."""
+        if start is None:
+            self.record(0.0)
+        bar = self._bar(progress)
+        marched = False
         try:
-            self._march(bar)
+            self._march(bar, start)
+            marched = True
         except SolverFailure as exc:
             exc.result = self.result(False, str(exc))
             self._save(exc.result)
+            raise
+        except PETSc.Error as exc:
+            raise ParameterError(petsc_error_sentence(exc)) from None
+        except (KeyboardInterrupt, OutputError) as exc:
+            self._save_stopped(exc)
             raise
         finally:
             if bar is not None:
@@ -160,9 +243,51 @@ class FemRun:
             if self.xdmf_file is not None:
                 self.xdmf_file.close()
             self.snes.destroy()
+            if self.out_dir is not None and self.root:
+                outdir.release(self.out_dir)
+            if not marched:
+                self.callbacks.restore_options()
+        try:
+            self._check_late_options()
+        finally:
+            self.callbacks.restore_options()
         res = self.result(True)
         self._save(res)
+        if self.root and self.out_dir is not None:
+            (self.out_dir / checkpoint.NAME).unlink(missing_ok=True)   # complete: not needed
         return res
+
+    def _save_stopped(self, exc) -> None:
+        """Keep what was computed when a signal or a full disk stops the run (rank 0 only:
+        no collective call, the other ranks may be elsewhere)."""
+        if not (self.root and self.out_dir is not None):
+            return
+        tau = self.run.hist["tau"][-1]
+        hours = tau * self.seconds_per_tau / 3600.0
+        if isinstance(exc, KeyboardInterrupt):
+            why = f"interrupted by {getattr(exc, 'signal', 'SIGINT')} at t = {hours:.6g} h"
+            try:
+                self.result(False, why).save(self.out_dir)
+                return
+            except OutputError:
+                pass
+        else:
+            why = f"stopped at t = {hours:.6g} h by a full disk or an unwritable file ({exc})"
+        outdir.release(self.out_dir)
+        last = self.run.prof_tau[-1] * self.seconds_per_tau / 3600.0 if self.run.prof_tau else 0
+        try:
+            self.result(False, f"{why} (history.csv and profiles.npz hold the run up to the "
+                        f"last output time they could be written at, t = {last:.6g} h or "
+                        "earlier)").save_summary(self.out_dir)
+        except OutputError:
+            pass
+
+    def _check_late_options(self) -> None:
+        left = petsc_options.unused(OPTIONS_PREFIX)
+        if left:
+            self.late_warnings.append(
+                "PETSc option(s) " + ", ".join(f"-{OPTIONS_PREFIX}{k}" for k in left)
+                + " were not used by the solver (check the spelling).")
 
 
 def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
@@ -173,3 +298,24 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     return FemRun(params, tau_end, seconds_per_tau=seconds_per_tau, out_dir=out_dir, comm=comm,
                   petsc_options=petsc_options, xdmf=xdmf,
                   profile_tau=profile_tau).execute(progress)
+
+
+def resume(out_dir, *, progress: bool = False, comm=None) -> SwellingResult | None:
+    """Continue the interrupted serial run whose checkpoint is in ``out_dir`` (see
+    fem/checkpoint.py) to its end time; the same result as the uninterrupted run."""
+    comm = comm or MPI.COMM_WORLD
+    if comm.size != 1:
+        raise ParameterError("--resume works in serial runs only (checkpoints are written "
+                             "by serial runs): run it without mpirun.")
+    data = checkpoint.load(out_dir)
+    meta = data["meta"]
+    params = from_dict(meta["parameters"])
+    run = FemRun(params, meta["tau_end"], seconds_per_tau=meta["seconds_per_tau"],
+                 out_dir=out_dir, comm=comm, xdmf=meta["xdmf"],
+                 profile_tau=data["profile_tau"])
+    start = checkpoint.restore(run, data)
+    if run.xdmf_file is not None:
+        run.late_warnings.append(
+            f"resumed at t = {start['tau'] * run.seconds_per_tau / 3600:.6g} h: fields.xdmf "
+            "holds the output times from there on only.")
+    return run.execute(progress, start=start)
