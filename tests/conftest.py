@@ -56,6 +56,26 @@ def reference_rtol() -> float:
     return 1e-12 if dolfinx.__version__.startswith("0.5.") else 1e-10
 
 
+def assert_banded_jacobian_is_exact(prob, x, args, bands):
+    """The banded Jacobian of a reduced problem at ``x`` equals central differences of its
+    residual (no entry outside the band: ``bands`` = (lower, upper))."""
+    ab = prob.jacobian_banded(x, *args)
+    lo, up = bands
+    n = prob.size
+    A = np.zeros((n, n))
+    for j in range(n):
+        for i in range(max(0, j - up), min(n, j + lo + 1)):
+            A[i, j] = ab[up + i - j, j]
+    A_fd = np.zeros((n, n))
+    for j in range(n):
+        h = 1e-6 * abs(x[j])
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        A_fd[:, j] = (prob.residual(xp, *args) - prob.residual(xm, *args)) / (2 * h)
+    assert np.max(np.abs(A - A_fd)) <= 1e-7 * np.max(np.abs(A))
+
+
 def central_diff(f, x, h):
     """Fourth-order central difference f'(x) (error O(h^4))."""
     return (-f(x + 2 * h) + 8 * f(x + h) - 8 * f(x - h) + f(x - 2 * h)) / (12 * h)

@@ -21,6 +21,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import assert_banded_jacobian_is_exact
 
 import gelswell
 from gelswell import stepping as timegrid
@@ -245,21 +246,7 @@ def test_jacobian_matches_finite_differences(name):
     J_old = prob.split(x)[0] * 0.95
     F_old = 0.3 * prob.fluxes(x)
     args = (J_old, F_old, 0.02, 0.5)
-    ab = prob.jacobian_banded(x, *args)
-    lo, up = prob.bands
-    n = prob.size
-    A = np.zeros((n, n))
-    for j in range(n):
-        for i in range(max(0, j - up), min(n, j + lo + 1)):
-            A[i, j] = ab[up + i - j, j]
-    A_fd = np.zeros((n, n))
-    for j in range(n):
-        h = 1e-6 * abs(x[j])
-        xp, xm = x.copy(), x.copy()
-        xp[j] += h
-        xm[j] -= h
-        A_fd[:, j] = (prob.residual(xp, *args) - prob.residual(xm, *args)) / (2 * h)
-    assert np.max(np.abs(A - A_fd)) <= 1e-7 * np.max(np.abs(A))
+    assert_banded_jacobian_is_exact(prob, x, args, prob.bands)
 
 
 # ------------------------------------------------------------ (e) the contract ----
