@@ -18,7 +18,7 @@ SRC = Path(__file__).resolve().parent.parent / "src"
 #: layer of each top-level part of the package; a module may import from its own layer or
 #: below (docs/design.md)
 LAYERS = {
-    "errors": 0, "mpi": 0,
+    "errors": 0, "mpi": 0, "signals": 0,
     "model": 1,
     "results": 2,
     "geometry": 3, "stepping": 3,

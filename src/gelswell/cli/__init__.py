@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import importlib
 import os
-import signal
 import sys
 import threading
 
-from gelswell import __version__
+from gelswell import __version__, signals
 from gelswell.cli.common import EXIT_BAD_INPUT, EXIT_NOT_CONVERGED, Parser  # noqa: F401
-from gelswell.errors import EquilibriumError, ParameterError, RunInterrupted
+from gelswell.errors import EquilibriumError, ParameterError
 from gelswell.mpi import launched_rank
 
 #: the command modules, in the order of ``gelswell --help``
@@ -54,10 +53,6 @@ def split_petsc_options(argv: list[str]) -> tuple[list[str], dict[str, str | Non
     return rest, petsc
 
 
-def _on_sigterm(signum, frame):
-    raise RunInterrupted("SIGTERM")
-
-
 def _say(text: str) -> None:
     """One line on stderr, from rank 0 only under mpirun (every rank reaches the same
     verdict on bad input, so one line is enough)."""
@@ -76,11 +71,12 @@ def main(argv: list[str] | None = None) -> int:
         for k, v in petsc.items():
             opts[PETSC_PREFIX[1:] + k] = v
     handlers = threading.current_thread() is threading.main_thread()
-    if handlers:   # SIGTERM as SIGINT: a run keeps what it computed (complete: false)
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
-        previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+    # SIGTERM as SIGINT: a run keeps what it computed (complete: false)
+    restore_handlers = signals.install() if handlers else None
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()   # a closed pipe shows here, not at the interpreter's exit
+        return status
     except (ParameterError, EquilibriumError) as exc:
         _say(f"gelswell {args.command}: error: {exc}")
         return EXIT_BAD_INPUT
@@ -94,9 +90,8 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(devnull, sys.stdout.fileno())
         return 141
     finally:
-        if handlers:
-            signal.signal(signal.SIGTERM, previous)
-            signal.signal(signal.SIGINT, previous_int)
+        if restore_handlers is not None:
+            restore_handlers()
         if petsc:   # in-process callers (tests) must not inherit this command's options
             for k in petsc:
                 opts.delValue(PETSC_PREFIX[1:] + k)

@@ -16,7 +16,8 @@ import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from gelswell.errors import OutputError, ParameterError, SolverFailure
+from gelswell import signals
+from gelswell.errors import OutputError, ParameterError, RunInterrupted, SolverFailure
 from gelswell.fem import checkpoint, compat, petsc_options
 from gelswell.fem.post import Post
 from gelswell.fem.problem import initial_state, setup
@@ -233,7 +234,12 @@ class FemRun:
             self._save(exc.result)
             raise
         except PETSc.Error as exc:
-            raise ParameterError(petsc_error_sentence(exc)) from None
+            if signals.received() is None:
+                raise ParameterError(petsc_error_sentence(exc)) from None
+            # a signal inside a PETSc callback comes out as a PETSc error (petsc4py 3.22)
+            stop = RunInterrupted(signals.received())
+            self._save_stopped(stop)
+            raise stop from None
         except (KeyboardInterrupt, OutputError) as exc:
             self._save_stopped(exc)
             raise
