@@ -76,6 +76,46 @@ def assert_banded_jacobian_is_exact(prob, x, args, bands):
     assert np.max(np.abs(A - A_fd)) <= 1e-7 * np.max(np.abs(A))
 
 
+def observed_orders(values: dict[int, np.ndarray]) -> np.ndarray:
+    """Observed orders between successive refinements (factor 2) against the last entry."""
+    keys = sorted(values)
+    ref = values[keys[-1]]
+    err = [np.abs(values[k] - ref) for k in keys[:-1]]
+    return np.array([np.log2(e0 / e1) for e0, e1 in zip(err[:-1], err[1:])])
+
+
+def fd_time_orders(params) -> np.ndarray:
+    """FD solver: refine n_steps (24, 48, 96; reference 384) at a fixed growth parameter c
+    (nested grids) on 40 points to tau = 1; the observed orders of the surface stretch at
+    four grid times."""
+    from gelswell import stepping
+    from gelswell.reduced import fd
+    tau_end = 1.0
+    c = stepping.growth_rate(tau_end, 240, params.numerics.first_step)
+    s = np.array([0.5, 2 / 3, 5 / 6, 1.0])               # fractions of the map: grid points
+    taus = tau_end * np.expm1(c * s) / np.expm1(c)
+    values = {}
+    for m in (24, 48, 96, 384):
+        res = fd.solve(params, tau_end, seconds_per_tau=1.0, n_points=40, n_steps=m,
+                       growth_rate=c)
+        idx = [int(np.argmin(np.abs(res.tau - t))) for t in taus]
+        assert np.allclose(res.tau[idx], taus, rtol=1e-12)
+        values[m] = res.stretch[idx]
+    return observed_orders(values)
+
+
+def fd_space_orders(params) -> np.ndarray:
+    """FD solver: refine n_points (25, 50, 100; reference 400) on one 60-step time grid to
+    tau = 10; the observed orders of the surface stretch at tau = 0.07 and 10."""
+    from gelswell.reduced import fd
+    values = {}
+    for n in (25, 50, 100, 400):
+        res = fd.solve(params, 10.0, seconds_per_tau=1.0, n_points=n, n_steps=60)
+        assert res.tau.size == 61                        # same time grid for every n
+        values[n] = res.stretch[[45, 60]]
+    return observed_orders(values)
+
+
 def central_diff(f, x, h):
     """Fourth-order central difference f'(x) (error O(h^4))."""
     return (-f(x + 2 * h) + 8 * f(x + h) - 8 * f(x - h) + f(x - 2 * h)) / (12 * h)

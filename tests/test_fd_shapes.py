@@ -21,10 +21,13 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import assert_banded_jacobian_is_exact
+from conftest import (
+    assert_banded_jacobian_is_exact,
+    fd_space_orders,
+    fd_time_orders,
+)
 
 import gelswell
-from gelswell import stepping as timegrid
 from gelswell.geometry.radial import shape_of
 from gelswell.model import constitutive as cl
 from gelswell.model import equilibrium
@@ -137,43 +140,17 @@ def test_volume_change_equals_time_integral_of_the_inflow(name):
 
 
 # --------------------------------------------------------- (c) convergence orders ----
-def _orders(values: dict[int, np.ndarray]) -> np.ndarray:
-    """Observed orders between successive refinements (factor 2) against the last entry."""
-    keys = sorted(values)
-    ref = values[keys[-1]]
-    err = [np.abs(values[k] - ref) for k in keys[:-1]]
-    return np.array([np.log2(e0 / e1) for e0, e1 in zip(err[:-1], err[1:])])
-
-
 @pytest.mark.parametrize("name", ["cylinder-free", "cylinder-paper", "slab-free"])
 def test_time_order_two(name):
     """Refine n_steps at fixed growth parameter c (nested grids): order 2."""
-    params = case(name)
-    tau_end = 1.0
-    c = timegrid.growth_rate(tau_end, 240, params.numerics.first_step)
-    s = np.array([0.5, 2 / 3, 5 / 6, 1.0])
-    taus = tau_end * np.expm1(c * s) / np.expm1(c)
-    values = {}
-    for m in (24, 48, 96, 384):
-        res = fd.solve(params, tau_end, seconds_per_tau=1.0, n_points=40, n_steps=m,
-                       growth_rate=c)
-        idx = [int(np.argmin(np.abs(res.tau - t))) for t in taus]
-        assert np.allclose(res.tau[idx], taus, rtol=1e-12)
-        values[m] = res.stretch[idx]
-    orders = _orders(values)
+    orders = fd_time_orders(case(name))
     assert np.all((orders > 1.8) & (orders < 2.4)), orders
 
 
 @pytest.mark.parametrize("name", ["cylinder-free", "cylinder-paper", "slab-free"])
 def test_space_order_two(name):
     """Refine n_points (graded grid) on one time grid: order 2."""
-    params = case(name)
-    values = {}
-    for n in (25, 50, 100, 400):
-        res = fd.solve(params, 10.0, seconds_per_tau=1.0, n_points=n, n_steps=60)
-        assert res.tau.size == 61
-        values[n] = res.stretch[[45, 60]]
-    orders = _orders(values)
+    orders = fd_space_orders(case(name))
     assert np.all((orders > 1.7) & (orders < 2.5)), orders
 
 
