@@ -34,14 +34,19 @@ def _stretch_panel(ax, results):
     ax.legend()
 
 
-def _stress_panel(ax, results):
-    """Fig. 6b: the surface total radial stress (the actuation stress)."""
+def surface_stress_panel(ax, results, title: str, log_time: bool = False):
+    """The surface total radial stress against time (Fig. 6b; Fig. 5c with ``log_time``: a
+    log time axis, t > 0)."""
     for c, res in results.items():
-        ax.plot(res.time_h, res.surface_stress_Pa / 1e6, color=CASE_COLORS[c],
+        t = res.time_h
+        keep = t > 0 if log_time else slice(None)
+        ax.plot(t[keep], res.surface_stress_Pa[keep] / 1e6, color=CASE_COLORS[c],
                 label=CASE_LABELS[c])
+    if log_time:
+        ax.set_xscale("log")
     ax.set_xlabel("time t (h)")
     ax.set_ylabel(r"surface total radial stress $\sigma_r(a)$ (MPa)")
-    ax.set_title("(b) actuation stress (< 0: compressive)")
+    ax.set_title(title)
     ax.legend()
 
 
@@ -71,7 +76,7 @@ def fig6(results, out: Path, *, show_fit_window: bool = True) -> list[Path]:
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(11.5, 3.6), constrained_layout=True)
     _stretch_panel(axes[0], results)
-    _stress_panel(axes[1], results)
+    surface_stress_panel(axes[1], results, "(b) actuation stress (< 0: compressive)")
     _power_law_panel(axes[2], results)
     fig.suptitle("Fig. 6: surface stretch, actuation stress and early-time power laws "
                  "(time scale t = tau a^2/D(J_inf))")

@@ -14,6 +14,7 @@ import numpy as np
 
 from gelswell.results import SwellingResult
 from gelswell.studies.paper.cases import CASE_COLORS, CASE_LABELS
+from gelswell.studies.paper.kinetics import surface_stress_panel
 from gelswell.studies.plotting import pyplot, save
 
 #: The two cases of the profile figures (Figs. 3-5), as in the paper.
@@ -164,20 +165,6 @@ def fig4(results, out: Path) -> list[Path]:
     return save(fig, out, "fig4")
 
 
-def _surface_stress_panel(ax, results):
-    """Fig. 5c: the surface total radial stress against time."""
-    for c, res in results.items():
-        t = res.time_h
-        pos = t > 0
-        ax.plot(t[pos], res.surface_stress_Pa[pos] / 1e6, color=CASE_COLORS[c],
-                label=CASE_LABELS[c])
-    ax.set_xscale("log")
-    ax.set_xlabel("time t (h)")
-    ax.set_ylabel(r"surface total radial stress $\sigma_r(a)$ (MPa)")
-    ax.set_title("(c) surface radial stress (< 0: compressive)")
-    ax.legend()
-
-
 def _surface_decomposition_panel(ax, results):
     """Fig. 5d: the surface chemical potential split into osmotic and pore pressure."""
     for c, res in results.items():
@@ -214,7 +201,8 @@ def fig5(results, out: Path) -> list[Path]:
             ax.set_title(f"({'ab'[i]}) {CASE_LABELS[c]}")
             if i == 0:
                 ax.set_xlabel("")
-    _surface_stress_panel(fig.add_subplot(gs[2, 0]), results)
+    surface_stress_panel(fig.add_subplot(gs[2, 0]), results,
+                         "(c) surface radial stress (< 0: compressive)", log_time=True)
     _surface_decomposition_panel(fig.add_subplot(gs[2, 1]), results)
     fig.suptitle("Fig. 5: total stresses (profiles: colours as in Fig. 3) and surface histories")
     return save(fig, out, "fig5")
