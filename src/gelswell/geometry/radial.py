@@ -58,9 +58,17 @@ class RadialShape:
     def weight(self):
         raise NotImplementedError
 
-    def hoop(self, u, at_centre: bool = False):
-        """The second principal stretch (None where the shape holds it at l0)."""
-        raise NotImplementedError
+    def radial_and_hoop(self, u, at_centre: bool = False):
+        """(1 + u', 1 + u/rho) of a shape with an axis or a centre at rho = 0 (UFL).
+
+        ``at_centre=True``: the hoop stretch takes its limit, the radial one, at rho = 0, for
+        evaluating at mesh vertices (outputs); the weak form is only evaluated inside cells.
+        """
+        lr = 1 + u.dx(0)
+        if not at_centre:
+            return lr, 1 + u / self.rho
+        off = ufl.gt(self.rho, 1e-12)
+        return lr, ufl.conditional(off, 1 + u / ufl.conditional(off, self.rho, 1.0), lr)
 
     def principal(self, u, at_centre: bool = False):
         """The three principal stretches (UFL)."""
@@ -166,12 +174,7 @@ class Sphere(RadialShape):
         return self.rho**2
 
     def principal(self, u, at_centre: bool = False):
-        lr = 1 + u.dx(0)
-        if not at_centre:
-            lt = 1 + u / self.rho
-        else:   # the limit lambda_r at rho = 0, for evaluating at vertices (outputs)
-            off = ufl.gt(self.rho, 1e-12)
-            lt = ufl.conditional(off, 1 + u / ufl.conditional(off, self.rho, 1.0), lr)
+        lr, lt = self.radial_and_hoop(u, at_centre)
         return lr, lt, lt
 
     def principal_variation(self, v):
@@ -211,7 +214,7 @@ class Cylinder(RadialShape):
         return self.rho
 
     def principal(self, u, at_centre: bool = False):
-        lr, lt, _ = Sphere.principal(self, u, at_centre)
+        lr, lt = self.radial_and_hoop(u, at_centre)
         return lr, lt, self.l0
 
     def principal_variation(self, v):
