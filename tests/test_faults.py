@@ -299,6 +299,30 @@ def test_write_atomic_keeps_the_old_file_on_a_full_disk(tiny_disk):
     no_temporary_files(tiny_disk)
 
 
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_while_writing_leaves_the_file_whole(tmp_path, sig):
+    """A signal that arrives in the middle of a file write (here: from inside np.savez)
+    takes effect after the file is whole and renamed, not inside the zip writer."""
+    from gelswell import signals
+    from gelswell.errors import RunInterrupted
+    from gelswell.results.outdir import write_atomic
+
+    def write(fh):
+        np.savez(fh, a=np.arange(10.0))
+        os.kill(os.getpid(), sig)          # delivered here, between two arrays
+        np.savez(fh, b=np.ones(3))
+
+    restore = signals.install()
+    try:
+        with pytest.raises(RunInterrupted):
+            write_atomic(tmp_path / "c.npz", write, mode="wb")
+    finally:
+        restore()
+    assert signals.received() == sig.name
+    assert (tmp_path / "c.npz").stat().st_size > 0
+    no_temporary_files(tmp_path)
+
+
 def test_ringing_amplitude():
     from gelswell.stepping import ringing_amplitude
     assert ringing_amplitude([3.18299, 3.19415] * 3) == pytest.approx(0.01116)

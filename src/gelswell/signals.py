@@ -5,17 +5,43 @@ that arrives inside a PETSc callback may reach the caller as a PETSc error inste
 from __future__ import annotations
 
 import signal
+from contextlib import contextmanager
 
 from gelswell.errors import RunInterrupted
 
 _received: list[str] = []
+_deferring = [0]      # depth of nested deferred() blocks
+_pending: list[str] = []
 
 
 def interrupt(signum, frame) -> None:
-    """The handler: remember the signal, raise RunInterrupted."""
+    """The handler: remember the signal, raise RunInterrupted (or, inside a
+    :func:`deferred` block, raise it when the block ends)."""
     name = signal.Signals(signum).name
     _received.append(name)
+    if _deferring[0]:
+        _pending.append(name)
+        return
     raise RunInterrupted(name)
+
+
+@contextmanager
+def deferred():
+    """A block that a signal does not cut short (a file being written stays whole): a
+    SIGINT or SIGTERM that arrives inside it raises RunInterrupted when the block ends."""
+    _deferring[0] += 1
+    try:
+        yield
+    except BaseException:
+        if _deferring[0] == 1:
+            _pending.clear()    # the block failed on its own; that error is the one told
+        raise
+    finally:
+        _deferring[0] -= 1
+    if not _deferring[0] and _pending:
+        name = _pending[-1]
+        _pending.clear()
+        raise RunInterrupted(name)
 
 
 def received() -> str | None:
@@ -27,6 +53,7 @@ def install():
     """Handle SIGINT and SIGTERM (main thread only); returns a function that puts the previous
     handlers back."""
     _received.clear()
+    _pending.clear()
     previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
 
     def restore() -> None:

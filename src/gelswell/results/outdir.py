@@ -17,6 +17,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from gelswell import signals
 from gelswell.errors import OutputError
 from gelswell.mpi import agree, is_root
 
@@ -123,19 +124,21 @@ def _launched_root() -> bool:
 
 
 def write_atomic(path, write, mode: str = "w") -> Path:
-    """``write(fh)`` into a temporary file beside ``path``, then rename it to ``path``."""
+    """``write(fh)`` into a temporary file beside ``path``, then rename it to ``path``; a
+    SIGINT or SIGTERM meanwhile takes effect once the file is whole."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, mode, **({"newline": ""} if "b" not in mode else {})) as fh:
-            write(fh)
-        tmp.replace(path)
-    except OSError as exc:
+    with signals.deferred():
         try:
-            tmp.unlink()
-        except OSError:
-            pass
-        raise OutputError(f"cannot write {str(path)!r} ({_describe(exc)}).") from None
+            with open(tmp, mode, **({"newline": ""} if "b" not in mode else {})) as fh:
+                write(fh)
+            tmp.replace(path)
+        except OSError as exc:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+            raise OutputError(f"cannot write {str(path)!r} ({_describe(exc)}).") from None
     return path
 
 
