@@ -7,8 +7,9 @@ PY := .venv/bin/python
 DEBS := python3-dolfinx-real python3-scipy python3-matplotlib python3-meshio python3-pytest \
         python3-tqdm python3-venv python3-pip python3-setuptools
 MPIRUN := mpirun --allow-run-as-root --oversubscribe -n 2
+GMSH_DEBS := gmsh python3-gmsh
 
-.PHONY: setup lint check test test-debian13 compare-debian13 paper bench clean
+.PHONY: setup lint check test test-debian13 compare-debian13 paper bench meshes clean
 
 # Idempotent: installs Debian's packages only when something is missing, then the venv.
 setup: .venv/.stamp
@@ -31,7 +32,7 @@ setup: .venv/.stamp
 	touch $@
 
 lint: .venv/.ruff-stamp
-	.venv/bin/ruff check src tests benchmarks demos scripts
+	.venv/bin/ruff check src tests benchmarks demos scripts meshes
 
 # the test suite alone: serial, then the MPI tests under mpirun -n 2
 check: setup
@@ -59,6 +60,20 @@ bench: setup
 	$(PY) benchmarks/cross_fem_fd.py
 	$(PY) benchmarks/bench_sweep.py
 	$(PY) benchmarks/work_precision.py
+
+# regenerates every committed mesh meshes/*.msh with gmsh (Debian's, for /usr/bin/python3),
+# then checks them with meshio (meshes/README.md)
+meshes:
+	@missing=$$(for p in $(GMSH_DEBS); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages: $$missing"; \
+	  export DEBIAN_FRONTEND=noninteractive; \
+	  apt-get update -q && apt-get install -y -q $$missing; \
+	fi
+	/usr/bin/python3 meshes/generate.py all
+	@if /usr/bin/python3 -c "import meshio" 2>/dev/null; then \
+	  /usr/bin/python3 meshes/generate.py check; \
+	else echo "meshio missing (make setup installs it): meshes not checked"; fi
 
 clean:
 	rm -rf .venv results src/*.egg-info

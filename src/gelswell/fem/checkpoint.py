@@ -76,8 +76,9 @@ def restore(run, data: dict) -> dict:
     run.damped_from = meta["damped_from"]
     run.stats.update(meta["stats"])
     rec = run.run
-    for k in rec.hist:
-        rec.hist[k] = [float(x) for x in data[f"hist_{k}"]]
+    for key in data:
+        if key.startswith("hist_"):
+            rec.hist[key[len("hist_"):]] = [float(x) for x in data[key]]
     rec.prof_tau = [float(x) for x in data["prof_tau"]]
     names = [k[len("prof_"):] for k in data if k.startswith("prof_") and k != "prof_tau"]
     rec.prof_data = [{n: data[f"prof_{n}"][i] for n in names} for i in range(len(rec.prof_tau))]

@@ -90,6 +90,31 @@ def vertex_tags(msh, points: dict[int, float]):
     return mesh.meshtags(msh, fdim, idx[order], val[order]), fdim
 
 
+def mesh_from_arrays(comm, cell_name_: str, points, cells, facets, values):
+    """(mesh, facet tags) of a linear simplex mesh given on one rank (the others pass empty
+    arrays): ``points`` (n, gdim), ``cells`` and tagged ``facets`` as vertex indices (gmsh's
+    vertex order is dolfinx's for linear simplices), facet ``values`` (int32).  The calls of
+    dolfinx.io.gmshio.model_to_mesh, the same in 0.5 and 0.9 but for the coordinate element."""
+    from dolfinx.cpp.graph import AdjacencyList_int32
+    from dolfinx.io.utils import distribute_entity_data
+    gdim = points.shape[1]
+    if NEW_ELEMENTS:
+        domain = ufl.Mesh(_basix_ufl.element("Lagrange", cell_name_, 1, shape=(gdim,)))
+    else:
+        domain = ufl.Mesh(ufl.VectorElement(
+            "Lagrange", ufl.Cell(cell_name_, geometric_dimension=gdim), 1))
+    msh = mesh.create_mesh(comm, np.asarray(cells, dtype=np.int64),
+                           np.ascontiguousarray(points, dtype=np.float64), domain)
+    tdim = msh.topology.dim
+    ents, vals = distribute_entity_data(msh, tdim - 1, np.asarray(facets, dtype=np.int64),
+                                        np.asarray(values, dtype=np.int32))
+    msh.topology.create_connectivity(tdim - 1, tdim)
+    msh.topology.create_connectivity(tdim - 1, 0)
+    tags = mesh.meshtags_from_entities(msh, tdim - 1, AdjacencyList_int32(ents),
+                                       np.asarray(vals, dtype=np.int32))
+    return msh, tags
+
+
 # ------------------------------------------------------------------ spaces ----
 def _lagrange(msh, degree: int):
     """Scalar Lagrange element of ``degree`` on the mesh's cell (for a mixed element)."""
@@ -104,6 +129,25 @@ def mixed_space(msh, degree_u: int, degree_mu: int):
     if NEW_ELEMENTS:
         return _functionspace(msh, _basix_ufl.mixed_element([Pu, Pm]))
     return _functionspace(msh, ufl.MixedElement([Pu, Pm]))
+
+
+def vector_mixed_space(msh, degree_u: int, degree_mu: int):
+    """Vector Lagrange(degree_u) (geometric dimension) x Lagrange(degree_mu) on ``msh``."""
+    gdim = msh.geometry.dim
+    Pm = _lagrange(msh, degree_mu)
+    if NEW_ELEMENTS:
+        Pu = _basix_ufl.element("Lagrange", msh.basix_cell(), degree_u, shape=(gdim,))
+        return _functionspace(msh, _basix_ufl.mixed_element([Pu, Pm]))
+    Pu = ufl.VectorElement("Lagrange", msh.ufl_cell(), degree_u, dim=gdim)
+    return _functionspace(msh, ufl.MixedElement([Pu, Pm]))
+
+
+def vector_space(msh, degree: int = 1):
+    """Vector Lagrange(degree) space of the geometric dimension on ``msh``."""
+    gdim = msh.geometry.dim
+    if NEW_ELEMENTS:
+        return _functionspace(msh, ("Lagrange", degree, (gdim,)))
+    return fem.VectorFunctionSpace(msh, ("Lagrange", degree))
 
 
 def scalar_space(msh, degree: int = 1, family: str = "Lagrange"):
@@ -121,6 +165,28 @@ def tensor_space(msh, family: str, degree: int, shape: tuple[int, ...]):
 def sub_dofs(W, i: int, fdim: int, facets):
     """Dofs of sub-space ``i`` of ``W`` on ``facets`` (for a constant Dirichlet value)."""
     return fem.locate_dofs_topological(W.sub(i), fdim, facets)
+
+
+def component_bc(W, i: int, j: int, fdim: int, facets, value):
+    """Dirichlet condition on component ``j`` of the vector sub-space ``i`` of ``W`` on
+    ``facets``, its value the callable ``value(x)`` (interpolated once)."""
+    Wij = W.sub(i).sub(j)
+    V, _ = Wij.collapse()
+    g = fem.Function(V)
+    g.interpolate(value)
+    dofs = fem.locate_dofs_topological((Wij, V), fdim, facets)
+    return fem.dirichletbc(g, dofs, Wij)
+
+
+def component_dofs(W, i: int, j: int, fdim: int, facets):
+    """(dofs in W, their coordinates (n, 3)) of component ``j`` of sub-space ``i`` on
+    ``facets``: the ones this rank owns."""
+    Wij = W.sub(i).sub(j)
+    V, _ = Wij.collapse()
+    parent, local = fem.locate_dofs_topological((Wij, V), fdim, facets)
+    xs = V.tabulate_dof_coordinates()[local]
+    owned = local < V.dofmap.index_map.size_local
+    return np.asarray(parent)[owned], xs[owned]
 
 
 def zero_bc(W, i: int, dofs):

@@ -21,7 +21,7 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from gelswell.fem import compat
+from gelswell.fem import compat, meshes
 from gelswell.geometry.radial import RadialShape, shape_of
 from gelswell.model import constitutive as cl
 from gelswell.model.parameters import Parameters
@@ -70,6 +70,7 @@ class MixedProblem:
     bcs: list | None = None
     mu_b: fem.Constant | None = None       # bath value of mu (0 but inside a continuation)
     bath_mu_dofs: np.ndarray | None = None
+    facet_tags: object = None                # the named boundaries' facet tags
 
     @property
     def msh(self):
@@ -84,12 +85,14 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
     """The forms of the mixed problem on ``msh`` with boundaries ``tag`` (name -> facet tag)."""
     num = params.numerics
     geom = shape_of(params).bind(msh)
-    W = compat.mixed_space(msh, num.degree_u, num.degree_mu)
+    space = compat.vector_mixed_space if geom.on_mesh else compat.mixed_space
+    W = space(msh, num.degree_u, num.degree_mu)
     w, w_n = fem.Function(W), fem.Function(W)
     w.name = "state"
     u, mu = ufl.split(w)
     u_n, mu_n = ufl.split(w_n)
-    v, q = ufl.TestFunctions(W)
+    w_test = ufl.TestFunction(W)
+    v, q = ufl.split(w_test)
     c = constants(msh, params)
     dt = fem.Constant(msh, PETSc.ScalarType(num.first_step))
     theta = fem.Constant(msh, PETSc.ScalarType(num.theta))
@@ -105,7 +108,9 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
     # mechanics, docs/model.md section 4 (nominal stress of section 3, tensor form)
     s = cl.nominal_stress(F, mu, c)
     R_mech = ufl.inner(s, geom.dF(v)) * wgt * dx
-    if c.law != "none":
+    if c.law != "none" and geom.on_mesh:   # the variation of the surface energy
+        R_mech += ufl.derivative(geom.membrane_energy(u, c) * wgt * ds(tag["bath"]), w, w_test)
+    elif c.law != "none":
         R_mech += geom.membrane_traction(u, c) * v * ds(tag["bath"])  # Robin traction, section 5
 
     # solvent: Darcy flux with the mobility tensor M = (D/D0)(J-1) C^-1 (eq. 14-15)
@@ -119,7 +124,7 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
     return MixedProblem(geom=geom, W=W, w=w, w_n=w_n, w_trial=fem.Function(W), c=c, dt=dt,
                         theta=theta, residual=R, residual_solvent=R_solv,
                         jacobian=ufl.derivative(R, w, dw), dx=dx, ds=ds, tag=tag,
-                        J0=params.material.J0)
+                        J0=params.material.J0, facet_tags=facet_tags)
 
 
 def boundary_conditions(prob: MixedProblem, tags, fdim: int) -> None:
@@ -129,9 +134,20 @@ def boundary_conditions(prob: MixedProblem, tags, fdim: int) -> None:
     W = prob.W
     prob.mu_b = fem.Constant(prob.msh, PETSc.ScalarType(0.0))
     prob.bath_mu_dofs = compat.sub_dofs(W, 1, fdim, tags.find(prob.tag["bath"]))
-    fixed = compat.sub_dofs(W, 0, fdim, tags.find(prob.tag[prob.geom.fixed]))
-    prob.bcs = [compat.zero_bc(W, 0, fixed),
-                compat.constant_bc(W, 1, prob.bath_mu_dofs, prob.mu_b)]
+    bath = compat.constant_bc(W, 1, prob.bath_mu_dofs, prob.mu_b)
+    geom = prob.geom
+    if not geom.on_mesh:
+        fixed = compat.sub_dofs(W, 0, fdim, tags.find(prob.tag[geom.fixed]))
+        prob.bcs = [compat.zero_bc(W, 0, fixed), bath]
+        return
+    prob.bcs = [bath]
+    for name, components in geom.held.items():   # held at the prepared value (l0 - 1) X_j
+        if name not in prob.tag:
+            continue
+        facets = tags.find(prob.tag[name])
+        for j in components:
+            prob.bcs.append(compat.component_bc(
+                W, 0, j, fdim, facets, lambda x, j=j: (geom.l0 - 1.0) * x[j]))
 
 
 def initial_state(prob: MixedProblem, params: Parameters) -> float:
@@ -139,7 +155,10 @@ def initial_state(prob: MixedProblem, params: Parameters) -> float:
     J0 = params.material.J0
     lam0 = J0 ** (1.0 / 3.0)
     mu0 = float(cl.initial_chemical_potential(J0, cl.Coefficients.from_parameters(params)))
-    prob.w_n.sub(0).interpolate(lambda x: (lam0 - 1.0) * x[0])
+    if prob.geom.on_mesh:
+        prob.w_n.sub(0).interpolate(prob.geom.initial_displacement)
+    else:
+        prob.w_n.sub(0).interpolate(lambda x: (lam0 - 1.0) * x[0])
     prob.w_n.sub(1).interpolate(lambda x: np.full(x.shape[1], mu0))
     prob.w_n.x.scatter_forward()
     prob.w.x.array[:] = prob.w_n.x.array
@@ -150,6 +169,11 @@ def setup(comm, params: Parameters) -> MixedProblem:
     """Mesh, named boundaries, forms, boundary conditions and initial state of a run."""
     num = params.numerics
     shape = shape_of(params)
+    if shape.on_mesh:
+        msh, facet_tags, tag = meshes.read(comm, params.geometry.mesh, shape)
+        prob = build(msh, params, facet_tags, tag)
+        boundary_conditions(prob, facet_tags, msh.topology.dim - 1)
+        return prob
     msh = graded_mesh(comm, num.n_elements, num.grading)
     tag = {name: i + 1 for i, name in enumerate(shape.boundaries)}
     facet_tags, fdim = compat.vertex_tags(

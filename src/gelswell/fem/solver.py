@@ -20,6 +20,7 @@ from gelswell import signals
 from gelswell.errors import OutputError, ParameterError, RunInterrupted, SolverFailure
 from gelswell.fem import checkpoint, compat, petsc_options
 from gelswell.fem.post import Post
+from gelswell.fem.post_mesh import MeshPost
 from gelswell.fem.problem import initial_state, setup
 from gelswell.fem.snes import (
     OPTIONS_PREFIX,
@@ -60,7 +61,8 @@ class FemRun:
         self.snes, self.callbacks, self.guard = create_snes(self.prob, self.prob.bcs, comm,
                                                             self.num, petsc_options)
         self.x = compat.petsc_vec(self.prob.w)
-        self.post = Post(self.prob, params, comm)
+        self.on_mesh = self.prob.geom.on_mesh
+        self.post = (MeshPost if self.on_mesh else Post)(self.prob, params, comm)
         self.run = RunRecorder(params, "fem", seconds_per_tau, equilibrium.solve(params).stretch,
                                self.prob.geom)
         self.grid = time_grid(tau_end, self.num.n_steps, self.num.first_step)
@@ -88,11 +90,20 @@ class FemRun:
 
     # ---- what is recorded ----
     def record(self, tau: float) -> None:
+        if self.on_mesh:
+            return self._record_mesh(tau)
         u_s, J_s = self.post.surface()
         geom = self.prob.geom
         lam = geom.face_stretch(u_s)
         self.run.record(tau, lam, J_s, geom.volume_ratio(lam) - self.prob.J0,
                         self.flux_consistent)
+
+    def _record_mesh(self, tau: float) -> None:
+        s = self.post.surface()
+        extra = {k: v for k, v in s.items() if k.startswith("stretch_")}
+        extra["surface_stress_extreme_Pa"] = self.post.extreme_stress(tau)
+        self.run.record(tau, s["stretch"], s["J_surface"], s["uptake"], self.flux_consistent,
+                        stress_Pa=s["stress_Pa"], extra=extra)
 
     def snapshot(self, tau: float) -> None:
         data = self.post.profiles()
@@ -145,12 +156,26 @@ class FemRun:
             newton_step_halvings=self.guard.halvings,
             flux_integral_pointwise=self.flux_pointwise, mpi_size=self.comm.size))
         res.warnings.extend(self.late_warnings)
+        if self.on_mesh:
+            self._mesh_notes(res)
         if self.damped_from is not None:
             res.warnings.append(
                 f"Crank-Nicolson ringing (the stretch alternating up and down from step to "
                 f"step) was damped by backward-Euler steps from tau = {self.damped_from:.6g} "
                 "on; more numerics.n_steps avoid it.")
         return res
+
+    def _mesh_notes(self, res) -> None:
+        ext = dict(self.post.extreme)
+        if ext["time_tau"] is not None:
+            ext["time_h"] = ext["time_tau"] * self.seconds_per_tau / 3600.0
+        res.stats.update(mesh=self.params.geometry.mesh, dofs=self.post.dofs(),
+                         surface_stress_extreme=ext)
+        if self.params.membrane.present:
+            res.warnings.append(
+                "equilibrium_stretch (and the paper time scale) are those of the sphere of dry "
+                "radius geometry.a: exact for a sphere's mesh; a gel of another shape in a "
+                "membrane has no homogeneous final state.")
 
     # ---- the callbacks of stepping.march ----
     def attempt(self, k, tau, dt, th):

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import ufl
 
+from gelswell.geometry.meshed import MESH_SHAPES
 from gelswell.model import constitutive as cl
 from gelswell.model import equilibrium, membrane
 
@@ -45,6 +46,7 @@ class RadialShape:
     directions = ("r", "t", "t")
     #: reference area / volume: bath inflow -> uptake per dry volume
     surface_to_volume = 1.0
+    on_mesh = False
 
     def __init__(self, l0: float = 1.0, x=None):
         self.l0 = l0
@@ -269,6 +271,8 @@ CREASE_SWELLING_RATIO = 2.5
 SHAPES = {"sphere": Sphere, "cylinder": Cylinder, "slab": Slab}
 
 
-def shape_of(params) -> RadialShape:
-    """The shape of ``params.geometry.shape``, holding l0 = J0^(1/3)."""
-    return SHAPES[params.geometry.shape](params.material.J0 ** (1.0 / 3.0))
+def shape_of(params):
+    """The shape of ``params.geometry.shape`` (a RadialShape, or a MeshShape of
+    :mod:`gelswell.geometry.meshed`), holding l0 = J0^(1/3)."""
+    cls = SHAPES.get(params.geometry.shape) or MESH_SHAPES[params.geometry.shape]
+    return cls(params.material.J0 ** (1.0 / 3.0))

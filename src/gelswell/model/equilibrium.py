@@ -13,6 +13,11 @@ the bath face and ``l0 = J0^(1/3)`` the prepared stretch of the directions a sha
 The root is bracketed by a log-spaced scan (first sign change above ``J = 1``), found by
 Brent's method and polished by Newton's method (the exact derivative for the sphere, a
 complex-step derivative for the other shapes).
+
+A gel on a mesh (``axisymmetric``, ``solid``) has the state of the sphere of dry radius
+``geometry.a`` (:func:`reference_shape`): exact for free swelling of any shape (homogeneous
+and isotropic) and for a sphere's mesh; for another shape with a membrane only a reference,
+since its final state is not homogeneous (docs/meshes.md).
 """
 from __future__ import annotations
 
@@ -54,6 +59,11 @@ class EquilibriumState:
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+def reference_shape(shape: str) -> str:
+    """The 1-D shape whose homogeneous state stands for ``shape`` (a mesh's: the sphere)."""
+    return shape if shape in SHAPES else "sphere"
 
 
 def homogeneous_J(lam, shape: str = "sphere", l0: float = 1.0):
@@ -123,7 +133,7 @@ def equilibrium_stretch(c: cl.Coefficients, lam_max: float = 1e3, shape: str = "
 def solve(params: Parameters) -> EquilibriumState:
     """The final homogeneous state of ``params``, SI units."""
     c = cl.Coefficients.from_parameters(params)
-    shape = params.geometry.shape
+    shape = reference_shape(params.geometry.shape)
     l0 = params.material.J0 ** (1.0 / 3.0)
     lam = equilibrium_stretch(c, shape=shape, l0=l0)
     J = lam**3 if shape == "sphere" else float(homogeneous_J(lam, shape, l0))

@@ -53,6 +53,20 @@ def energy_dl1(l1, l2, c: Coefficients):
     raise _unknown(c)
 
 
+def energy_invariants(I1, Js, c: Coefficients):
+    """:func:`energy` as a function of the surface invariants I1 = l1^2 + l2^2 and the area
+    stretch Js = l1 l2 (what a curved 2-D or 3-D bath surface gives directly:
+    I1 = tr C - N.C.N, Js = J |F^-T N|)."""
+    k = c.g_m * c.h_over_a
+    if c.law == "none":
+        return 0.0 * Js
+    if c.law == "paper":
+        return 2 * k * (Js**2.5 / 5 + Js**-0.5)
+    if c.law == "thin-shell":
+        return k / 2 * (I1 + Js**-2 - 3)
+    raise _unknown(c)
+
+
 def pressure(lam, c: Coefficients):
     """True pressure P_m(lambda) of the membrane on a sphere of stretch lambda
     (docs/model.md section 5): the variation of :func:`energy` at l1 = l2 = lambda divided by

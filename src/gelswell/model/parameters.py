@@ -22,7 +22,10 @@ from ..errors import ParameterError
 K_B = 1.380649e-23
 
 MEMBRANE_LAWS = ("none", "paper", "thin-shell")
-SHAPES = ("sphere", "cylinder", "slab")
+RADIAL_SHAPES = ("sphere", "cylinder", "slab")
+#: shapes of a gmsh mesh named by ``geometry.mesh`` (docs/meshes.md)
+MESH_SHAPES = ("axisymmetric", "solid")
+SHAPES = RADIAL_SHAPES + MESH_SHAPES
 AXIAL = ("held",)
 TIME_SCALES = ("paper", "physical")
 
@@ -85,11 +88,13 @@ class Material:
 @dataclass(frozen=True)
 class Geometry:
     """The dry gel: a sphere or a long cylinder of radius ``a``, or a layer of thickness ``a``
-    bonded to a rigid substrate (docs/model.md section 11)."""
+    bonded to a rigid substrate (docs/model.md section 11); or a gmsh mesh in units of ``a``,
+    2-D axisymmetric or 3-D solid (docs/meshes.md)."""
 
     a: float = 2.0e-3           # dry radius (sphere, cylinder) or dry thickness (slab), m
-    shape: str = "sphere"       # "sphere", "cylinder" or "slab"
+    shape: str = "sphere"       # "sphere", "cylinder", "slab", "axisymmetric" or "solid"
     axial: str = "held"         # cylinder only: the axial stretch stays at J0^(1/3)
+    mesh: str = ""              # axisymmetric and solid: a .msh file, or a name in meshes/
 
     def __post_init__(self) -> None:
         _positive("geometry.a", self.a)
@@ -101,6 +106,21 @@ class Geometry:
             raise ParameterError(
                 f"geometry.axial = {self.axial!r} is not allowed: only 'held' (plane strain "
                 "at the prepared axial stretch) is available.")
+        if self.shape in MESH_SHAPES and not self.mesh:
+            raise ParameterError(
+                f"geometry.shape = {self.shape!r} needs geometry.mesh: a gmsh .msh file with "
+                "the physical groups of docs/meshes.md, or the name of a mesh in meshes/ "
+                "(e.g. geometry.mesh=sphere-axisymmetric).")
+        if self.shape not in MESH_SHAPES and self.mesh:
+            raise ParameterError(
+                f"geometry.mesh = {self.mesh!r} was set but geometry.shape = {self.shape!r} is "
+                "one-dimensional (its own radial mesh): use geometry.shape=axisymmetric or "
+                "geometry.shape=solid with a mesh.")
+
+    @property
+    def on_mesh(self) -> bool:
+        """The gel is a gmsh mesh (axisymmetric or solid), not a 1-D shape."""
+        return self.shape in MESH_SHAPES
 
 
 @dataclass(frozen=True)
@@ -232,6 +252,8 @@ class Parameters:
                     continue  # free swelling: G_m and h would be refused on loading
                 if (sec, f.name) == ("geometry", "axial") and self.geometry.shape != "cylinder":
                     continue  # only a cylinder has an axial stretch
+                if (sec, f.name) == ("geometry", "mesh") and not self.geometry.on_mesh:
+                    continue  # the 1-D shapes make their own mesh
                 v = getattr(obj, f.name)
                 lines.append(f"{f.name} = " + (f'"{v}"' if isinstance(v, str) else repr(v)))
             lines.append("")
@@ -326,6 +348,8 @@ def from_dict(d: Mapping[str, Any]) -> Parameters:
         values.pop("membrane.h", None)
     if values.get("geometry.shape", "sphere") != "cylinder":
         values.pop("geometry.axial", None)
+    if values.get("geometry.shape", "sphere") not in MESH_SHAPES:
+        values.pop("geometry.mesh", None)
     return apply_values(Parameters(), values, name=d.get("name", "custom"))
 
 

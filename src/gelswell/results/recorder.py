@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from gelswell.model import constitutive as cl
-from gelswell.results.result import SwellingResult
+from gelswell.results.result import SERIES, SwellingResult
 
 
 class RunRecorder:
@@ -33,12 +33,19 @@ class RunRecorder:
         self.prof_data: list[dict] = []
 
     def record(self, tau: float, stretch: float, J_surface: float, uptake: float,
-               flux_integral: float) -> None:
+               flux_integral: float, stress_Pa: float | None = None,
+               extra: dict | None = None) -> None:
+        """One time level; ``stress_Pa`` (a gel on a mesh: measured, not from the 1-D
+        membrane law) and ``extra`` ({series name: value}) are optional."""
         c, h = self.c, self.hist
         mix = float(cl.mu_mix(J_surface, c))
         h["tau"].append(tau)
         h["stretch"].append(stretch)
-        h["stress"].append(float(self.shape.surface_stress(stretch, c)) * self.unit + 0.0)
+        if stress_Pa is None:
+            stress_Pa = float(self.shape.surface_stress(stretch, c)) * self.unit
+        h["stress"].append(stress_Pa + 0.0)
+        for k, v in (extra or {}).items():
+            h.setdefault(k, []).append(v)
         h["uptake"].append(uptake)
         h["flux"].append(flux_integral)
         h["osm"].append(mix / c.n)
@@ -58,6 +65,7 @@ class RunRecorder:
                   "water_uptake": h["uptake"], "flux_integral": h["flux"],
                   "surface_osmotic_normalised": h["osm"], "surface_pore_normalised": h["pore"],
                   "mean_swelling_ratio": self.J0 + np.array(h["uptake"])}
+        series.update({k: v for k, v in h.items() if k in SERIES})
         return SwellingResult(
             tau=tau, time_s=tau * self.seconds_per_tau, series=series, coord=coord,
             coord_name=self.shape.coord_name, profile_tau=pt,

@@ -61,6 +61,14 @@ SERIES = {
     "surface_osmotic_normalised": "osmotic pressure Pi / (N k T) at the bath face (-)",
     "surface_pore_normalised": "pore pressure p / (N k T) at the bath face (-)",
     "mean_swelling_ratio": "gel volume over dry volume, J0 + water uptake (-)",
+    # gels on a mesh (docs/meshes.md): where the named axes leave the bath surface
+    "stretch_axis": "axisymmetric: stretch z/Z of the bath surface on the axis (the pole) (-)",
+    "stretch_equator": "axisymmetric: stretch r/R of the bath surface at z = 0 (-)",
+    "stretch_x": "solid: stretch x/X of the bath surface on the x axis (-)",
+    "stretch_y": "solid: stretch y/Y of the bath surface on the y axis (-)",
+    "stretch_z": "solid: stretch z/Z of the bath surface on the z axis (-)",
+    "surface_stress_extreme_Pa": "the bath surface's normal true stress of largest magnitude "
+                                 "(Pa)",
 }
 #: The series every transient result has (``history.csv`` of 0.2.0).
 REQUIRED_SERIES = ("stretch", "surface_stress_Pa", "water_uptake", "flux_integral")

@@ -1,0 +1,180 @@
+"""What the FEM solver records of a gel on a mesh (docs/meshes.md): the surface stretch, the
+stretches where the named axes leave the bath surface, the mean swelling ratio, the water
+uptake (from the volume and from the consistent inflow), the bath surface's normal stress
+(its mean and its value of largest magnitude, and where), and the fields of the XDMF file.
+
+* surface stretch ``stretch``: sqrt(deformed bath area / dry bath area), the outward stretch
+  r/R of a sphere;
+* ``stretch_axis``, ``stretch_equator`` (axisymmetric), ``stretch_x``, ``_y``, ``_z``
+  (solid): 1 + u_i / X_i at the bath vertex on that axis (where the mesh has one);
+* the normal true stress sigma_nn = n . sigma n on the bath (n the deformed normal), lumped
+  onto the bath vertices: sigma_nn(i) = int sigma_nn phi_i dA / int phi_i dA; its mean over
+  the dry bath area is ``surface_stress_Pa`` (-P_m on a sphere).
+"""
+from __future__ import annotations
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from petsc4py import PETSc
+
+from gelswell.fem import compat
+from gelswell.model import constitutive as cl
+from gelswell.model.parameters import Parameters
+
+#: a coordinate below this counts as zero (a vertex on an axis)
+ON_AXIS = 1e-9
+
+
+class MeshPost:
+    """Surface scalars and output fields of a MixedProblem on a gmsh mesh."""
+
+    def __init__(self, prob, params: Parameters, comm):
+        self.comm, self.prob = comm, prob
+        geom, c = prob.geom, prob.c
+        self.geom, self.unit = geom, params.material.stress_unit
+        u, mu = ufl.split(prob.w)
+        u_n, mu_n = ufl.split(prob.w_n)
+        wgt = geom.weight()
+        dx, ds = prob.dx, prob.ds_of("bath")
+        self.volume0 = self.scalar(compat.form(wgt * dx))   # dry volume (per radian if axisym.)
+        self.area0 = self.scalar(compat.form(wgt * ds))
+        _, Js = geom.surface_invariants(u)
+        self.f_area = compat.form(Js * wgt * ds)
+        self.f_J_bath = compat.form(geom.J(u) * wgt * ds)
+        self.f_volume = compat.form(geom.J(u) * wgt * dx)
+        N = geom.normal3()
+
+        def inflow(F, m):
+            return ufl.dot(ufl.dot(cl.mobility(F, c), geom.grad(m)), N) * wgt * ds
+        self.f_flux = compat.form(inflow(geom.F(u), mu))
+        self.f_flux_n = compat.form(inflow(geom.F(u_n), mu_n))
+        self.phi_b = fem.Function(prob.W)
+        self.phi_b.x.array[prob.bath_mu_dofs] = 1.0
+        self.f_step_inflow = compat.form(ufl.action(prob.residual_solvent, self.phi_b))
+        self.sigma_nn = self._normal_stress(u, mu, c)
+        self.f_stress = compat.form(self.sigma_nn * wgt * ds)
+        self._lumping_setup(ds)
+        self._points_setup()
+        self._fields_setup(u, mu, c)
+        self.coord = None
+        self.extreme = {"value_Pa": 0.0, "at": None, "time_tau": None}
+
+    def scalar(self, f) -> float:
+        return compat.assemble_scalar(self.comm, f)
+
+    # ---- setup ----
+    def _normal_stress(self, u, mu, c):
+        F = self.geom.F(u)
+        sigma = cl.nominal_stress(F, mu, c) * F.T / ufl.det(F)
+        n = self.geom.current_normal(u)
+        return ufl.dot(n, ufl.dot(sigma, n))
+
+    def _lumping_setup(self, ds) -> None:
+        self.V1 = compat.scalar_space(self.prob.msh, 1)
+        q = ufl.TestFunction(self.V1)
+        self.f_lump_num = compat.form(self.sigma_nn * q * ds)
+        self.b_num = compat.create_vector(self.f_lump_num)
+        den = compat.create_vector(compat.form(q * ds))
+        self._assemble(den, compat.form(q * ds))
+        self.den = den.array.copy()
+        self.on_bath = np.nonzero(self.den > 0)[0]
+        self.on_bath = self.on_bath[self.on_bath < self.V1.dofmap.index_map.size_local]
+        self.x1 = self.V1.tabulate_dof_coordinates()
+
+    def _assemble(self, b, f) -> None:
+        with b.localForm() as loc:
+            loc.set(0.0)
+        compat.assemble_vector(b, f)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+
+    def _points_setup(self) -> None:
+        """The bath vertex on each named axis (the owning rank keeps its dof)."""
+        prob, geom = self.prob, self.geom
+        gdim = geom.gdim
+        facets = prob.facet_tags.find(prob.tag["bath"])
+        self.points = {}
+        for name, i in geom.points.items():
+            dofs, xs = compat.component_dofs(prob.W, 0, i, gdim - 1, facets)
+            others = [k for k in range(gdim) if k != i]
+            ok = np.all(np.abs(xs[:, others]) < ON_AXIS, axis=1) & (xs[:, i] > ON_AXIS)
+            best = (float(xs[ok, i].max()), self.comm.rank) if ok.any() else (-1.0, -1)
+            X, owner = max(self.comm.allgather(best))
+            if owner < 0:
+                continue
+            dof = int(dofs[ok][np.argmax(xs[ok, i])]) if owner == self.comm.rank else None
+            self.points[f"stretch_{name}"] = (owner, dof, X)
+
+    def _fields_setup(self, u, mu, c) -> None:
+        """P1 fields for the XDMF file: displacement, J, mu/n, sigma_nn on the bath."""
+        msh = self.prob.msh
+        Vv = compat.vector_space(msh, 1)
+        self.funcs, self.exprs = {}, {}
+        for name, V, e in (("displacement", Vv, u), ("J", self.V1, self.geom.J(u)),
+                           ("mu_normalised", self.V1, mu / c.n),
+                           ("surface_normal_stress_Pa", self.V1, None)):
+            f = fem.Function(V)
+            f.name = name
+            self.funcs[name] = f
+            if e is not None:
+                self.exprs[name] = compat.expression(e, V)
+
+    # ---- what is recorded ----
+    def surface(self) -> dict:
+        """The surface scalars of the current state (every rank)."""
+        area = self.scalar(self.f_area) / self.area0
+        out = {"stretch": float(np.sqrt(area)),
+               "J_surface": self.scalar(self.f_J_bath) / self.area0,
+               "uptake": self.scalar(self.f_volume) / self.volume0 - self.prob.J0,
+               "stress_Pa": self.scalar(self.f_stress) / self.area0 * self.unit}
+        w = self.prob.w.x.array
+        for name, (owner, dof, X) in self.points.items():
+            val = 1.0 + w[dof] / X if owner == self.comm.rank else None
+            out[name] = self.comm.bcast(val, root=owner)
+        return out
+
+    def surface_stress_vertices(self) -> np.ndarray:
+        """sigma_nn (Pa) lumped onto this rank's P1 dofs (zero off the bath)."""
+        self._assemble(self.b_num, self.f_lump_num)
+        vals = np.zeros(len(self.den))
+        on = self.den > 0
+        vals[on] = self.b_num.array[on] / self.den[on]
+        return vals * self.unit
+
+    def extreme_stress(self, tau: float) -> float:
+        """The bath's normal stress of largest magnitude now (Pa); remembers where and when
+        it was largest over the run (:attr:`extreme`)."""
+        vals = self.surface_stress_vertices()
+        self.funcs["surface_normal_stress_Pa"].x.array[:] = vals
+        own = self.on_bath
+        if len(own):
+            k = own[np.argmax(np.abs(vals[own]))]
+            local = (abs(vals[k]), float(vals[k]), self.x1[k, : self.geom.gdim].tolist())
+        else:
+            local = (-1.0, 0.0, None)
+        _, value, at = max(self.comm.allgather(local), key=lambda t: t[0])
+        if abs(value) >= abs(self.extreme["value_Pa"]):
+            self.extreme = {"value_Pa": value, "at": at, "time_tau": tau}
+        return value
+
+    def step_inflow(self) -> float:
+        """Water taken up over the last step, per dry volume (the consistent flux)."""
+        return self.scalar(self.f_step_inflow) / self.volume0
+
+    def pointwise_inflow(self, dt: float, theta: float) -> float:
+        return dt * (theta * self.scalar(self.f_flux)
+                     + (1 - theta) * self.scalar(self.f_flux_n)) / self.volume0
+
+    def profiles(self) -> dict:
+        """No 1-D profiles: the fields go to the XDMF file (updated here)."""
+        for name, e in self.exprs.items():
+            self.funcs[name].interpolate(e)
+        return {}
+
+    def dofs(self) -> int:
+        im = self.prob.W.dofmap.index_map
+        return int(im.size_global * self.prob.W.dofmap.index_map_bs)
+
+
+__all__ = ["MeshPost", "ON_AXIS"]
