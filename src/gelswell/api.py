@@ -56,6 +56,15 @@ def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: 
     state already beyond the final one, a first step past the end time, and a parameter the
     solver would ignore.  Raises :class:`ParameterError` (or ``EquilibriumError``)."""
     num = params.numerics
+    if solver == "fd" and params.geometry.on_mesh:
+        raise ParameterError(
+            f"solver fd is not allowed with geometry.shape = {params.geometry.shape!r}: the "
+            "reduced solver is one-dimensional (sphere, cylinder, slab); a mesh needs the "
+            "fem solver.")
+    if solver == "fd" and num.bath_ramp > 0:
+        raise ParameterError(
+            "numerics.bath_ramp is not allowed with solver fd: the reduced solver makes the "
+            "jump at t = 0+ of the model (the ramp is a fem start-up option).")
     eq = equilibrium.solve(params)
     if params.material.J0 >= eq.J:
         raise ParameterError(

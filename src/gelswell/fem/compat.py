@@ -131,15 +131,16 @@ def mixed_space(msh, degree_u: int, degree_mu: int):
     return _functionspace(msh, ufl.MixedElement([Pu, Pm]))
 
 
-def vector_mixed_space(msh, degree_u: int, degree_mu: int):
-    """Vector Lagrange(degree_u) (geometric dimension) x Lagrange(degree_mu) on ``msh``."""
+def vector_mixed_space(msh, degree_u: int, degree_mu: int, n_scalars: int = 1):
+    """Vector Lagrange(degree_u) (geometric dimension) x ``n_scalars`` Lagrange(degree_mu)
+    on ``msh``."""
     gdim = msh.geometry.dim
-    Pm = _lagrange(msh, degree_mu)
+    Pm = [_lagrange(msh, degree_mu) for _ in range(n_scalars)]
     if NEW_ELEMENTS:
         Pu = _basix_ufl.element("Lagrange", msh.basix_cell(), degree_u, shape=(gdim,))
-        return _functionspace(msh, _basix_ufl.mixed_element([Pu, Pm]))
+        return _functionspace(msh, _basix_ufl.mixed_element([Pu, *Pm]))
     Pu = ufl.VectorElement("Lagrange", msh.ufl_cell(), degree_u, dim=gdim)
-    return _functionspace(msh, ufl.MixedElement([Pu, Pm]))
+    return _functionspace(msh, ufl.MixedElement([Pu, *Pm]))
 
 
 def vector_space(msh, degree: int = 1):

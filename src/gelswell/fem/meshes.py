@@ -50,10 +50,14 @@ def _boundary_facets(cells: np.ndarray, tdim: int) -> set:
 def examine(path: Path, shape) -> dict:
     """Read and check the mesh file for ``shape`` (a MeshShape); returns the cells, points,
     facets, facet values and {boundary name: tag}.  Raises ParameterError."""
+    import contextlib
+    import io
+
     import meshio
-    try:
-        m = meshio.read(str(path), file_format="gmsh")
-    except Exception as exc:   # meshio raises many types for a file that is not a mesh
+    try:   # meshio prints (and may exit) on a file it cannot parse
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            m = meshio.read(str(path), file_format="gmsh")
+    except (Exception, SystemExit) as exc:
         raise ParameterError(f"geometry.mesh = {str(path)!r} cannot be read as a gmsh mesh "
                              f"({type(exc).__name__}: {str(exc)[:80]}).") from None
     tdim = 3 if "tetra" in m.cells_dict else 2 if "triangle" in m.cells_dict else 0

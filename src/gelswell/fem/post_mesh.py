@@ -33,8 +33,8 @@ class MeshPost:
         self.comm, self.prob = comm, prob
         geom, c = prob.geom, prob.c
         self.geom, self.unit = geom, params.material.stress_unit
-        u, mu = ufl.split(prob.w)
-        u_n, mu_n = ufl.split(prob.w_n)
+        u, mu, p = ufl.split(prob.w)
+        u_n, mu_n, _ = ufl.split(prob.w_n)
         wgt = geom.weight()
         dx, ds = prob.dx, prob.ds_of("bath")
         self.volume0 = self.scalar(compat.form(wgt * dx))   # dry volume (per radian if axisym.)
@@ -52,11 +52,11 @@ class MeshPost:
         self.phi_b = fem.Function(prob.W)
         self.phi_b.x.array[prob.bath_mu_dofs] = 1.0
         self.f_step_inflow = compat.form(ufl.action(prob.residual_solvent, self.phi_b))
-        self.sigma_nn = self._normal_stress(u, mu, c)
+        self.sigma_nn = self._normal_stress(u, p, c)
         self.f_stress = compat.form(self.sigma_nn * wgt * ds)
         self._lumping_setup(ds)
         self._points_setup()
-        self._fields_setup(u, mu, c)
+        self._fields_setup(u, mu, p, c)
         self.coord = None
         self.extreme = {"value_Pa": 0.0, "at": None, "time_tau": None}
 
@@ -64,9 +64,10 @@ class MeshPost:
         return compat.assemble_scalar(self.comm, f)
 
     # ---- setup ----
-    def _normal_stress(self, u, mu, c):
+    def _normal_stress(self, u, p, c):
+        """n . sigma n with sigma = sigma' - p I, p the pore-pressure field."""
         F = self.geom.F(u)
-        sigma = cl.nominal_stress(F, mu, c) * F.T / ufl.det(F)
+        sigma = cl.effective_stress(F, c) - p * ufl.Identity(3)
         n = self.geom.current_normal(u)
         return ufl.dot(n, ufl.dot(sigma, n))
 
@@ -106,13 +107,15 @@ class MeshPost:
             dof = int(dofs[ok][np.argmax(xs[ok, i])]) if owner == self.comm.rank else None
             self.points[f"stretch_{name}"] = (owner, dof, X)
 
-    def _fields_setup(self, u, mu, c) -> None:
-        """P1 fields for the XDMF file: displacement, J, mu/n, sigma_nn on the bath."""
+    def _fields_setup(self, u, mu, p, c) -> None:
+        """P1 fields for the XDMF file: displacement, J, mu/n, the pore pressure, sigma_nn
+        on the bath."""
         msh = self.prob.msh
         Vv = compat.vector_space(msh, 1)
         self.funcs, self.exprs = {}, {}
         for name, V, e in (("displacement", Vv, u), ("J", self.V1, self.geom.J(u)),
                            ("mu_normalised", self.V1, mu / c.n),
+                           ("pore_pressure_Pa", self.V1, p * self.unit),
                            ("surface_normal_stress_Pa", self.V1, None)):
             f = fem.Function(V)
             f.name = name

@@ -85,14 +85,16 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
     """The forms of the mixed problem on ``msh`` with boundaries ``tag`` (name -> facet tag)."""
     num = params.numerics
     geom = shape_of(params).bind(msh)
-    space = compat.vector_mixed_space if geom.on_mesh else compat.mixed_space
-    W = space(msh, num.degree_u, num.degree_mu)
+    if geom.on_mesh:   # (u, mu, p): the pore pressure p a field of its own (section 4.1)
+        W = compat.vector_mixed_space(msh, num.degree_u, num.degree_mu, n_scalars=2)
+    else:
+        W = compat.mixed_space(msh, num.degree_u, num.degree_mu)
     w, w_n = fem.Function(W), fem.Function(W)
     w.name = "state"
-    u, mu = ufl.split(w)
-    u_n, mu_n = ufl.split(w_n)
+    u, mu = ufl.split(w)[:2]
+    u_n, mu_n = ufl.split(w_n)[:2]
     w_test = ufl.TestFunction(W)
-    v, q = ufl.split(w_test)
+    v, q = ufl.split(w_test)[:2]
     c = constants(msh, params)
     dt = fem.Constant(msh, PETSc.ScalarType(num.first_step))
     theta = fem.Constant(msh, PETSc.ScalarType(num.theta))
@@ -106,7 +108,18 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
     J, J_n = ufl.det(F), ufl.det(F_n)
 
     # mechanics, docs/model.md section 4 (nominal stress of section 3, tensor form)
-    s = cl.nominal_stress(F, mu, c)
+    if geom.on_mesh:
+        # 2-D and 3-D: near the dry state the gel is almost incompressible (the mixing
+        # energy's bulk stiffness is ~1e4 times the shear modulus n), and the pointwise
+        # p = mu - mu_mix(det F) of a displacement formulation locks; p is a P1 field and
+        # p = mu - mu_mix(J) holds weakly (the Taylor-Hood pair of incompressible elasticity)
+        p, r = ufl.split(w)[2], ufl.split(w_test)[2]
+        FinvT = ufl.inv(F).T
+        s = c.n * (F - FinvT) - p * J * FinvT
+        R_pres = (p - cl.pore_pressure(J, mu, c)) * r * wgt * dx
+    else:
+        s = cl.nominal_stress(F, mu, c)
+        R_pres = None
     R_mech = ufl.inner(s, geom.dF(v)) * wgt * dx
     if c.law != "none" and geom.on_mesh:   # the variation of the surface energy
         R_mech += ufl.derivative(geom.membrane_energy(u, c) * wgt * ds(tag["bath"]), w, w_test)
@@ -120,6 +133,8 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
               + dt * ufl.dot(theta * flux + (1 - theta) * flux_n, geom.grad(q))) * wgt * dx
 
     R = R_mech + R_solv
+    if R_pres is not None:
+        R += R_pres
     dw = ufl.TrialFunction(W)
     return MixedProblem(geom=geom, W=W, w=w, w_n=w_n, w_trial=fem.Function(W), c=c, dt=dt,
                         theta=theta, residual=R, residual_solvent=R_solv,
@@ -157,6 +172,8 @@ def initial_state(prob: MixedProblem, params: Parameters) -> float:
     mu0 = float(cl.initial_chemical_potential(J0, cl.Coefficients.from_parameters(params)))
     if prob.geom.on_mesh:
         prob.w_n.sub(0).interpolate(prob.geom.initial_displacement)
+        p0 = float(cl.pore_pressure(J0, mu0, cl.Coefficients.from_parameters(params)))
+        prob.w_n.sub(2).interpolate(lambda x: np.full(x.shape[1], p0))
     else:
         prob.w_n.sub(0).interpolate(lambda x: (lam0 - 1.0) * x[0])
     prob.w_n.sub(1).interpolate(lambda x: np.full(x.shape[1], mu0))

@@ -68,7 +68,7 @@ class DomainGuard:
     """
 
     def __init__(self, prob, J_floor: float, comm, quadrature_degree: int):
-        u, _ = ufl.split(prob.w_trial)
+        u = ufl.split(prob.w_trial)[0]
         J = ufl.det(prob.geom.F(u))
         msh = prob.W.mesh
         pts = compat.quadrature_points(compat.cell_name(msh), quadrature_degree)
@@ -191,29 +191,31 @@ def snes_solve(snes, x, w, bcs, comm):
     return ok, reason, snes.getIterationNumber()
 
 
-def continuation_solve(snes, x, w, bcs, mu_b, mu_start, comm, max_levels: int = 5):
-    """Solve the step; if the surface value jumps (mu_start != 0), reach mu_b = 0 by Newton
-    continuation in the boundary value (mu_b = (1 - s) mu_start, s -> 1 adaptively).
+def continuation_solve(snes, x, w, bcs, mu_b, mu_start, comm, max_levels: int = 5,
+                       target: float = 0.0):
+    """Solve the step with the bath value ``target`` (0: the bath); if the surface value
+    jumps (mu_start != target), reach it by Newton continuation in the boundary value
+    (mu_b = mu_start + s (target - mu_start), s -> 1 adaptively).
 
-    Only the last solve, with mu_b = 0, is the time step: the intermediate ones only supply
-    Newton's initial guess, so the discrete problem solved is the one with the jump.
+    Only the last solve, with mu_b = target, is the time step: the intermediate ones only
+    supply Newton's initial guess, so the discrete problem solved is the one with the jump.
     """
-    mu_b.value = 0.0
-    if mu_start == 0.0:
+    mu_b.value = target
+    if mu_start == target:
         return snes_solve(snes, x, w, bcs, comm)
     w_good = w.x.array.copy()
     s, ds, its_total = 0.0, 1.0, 0
     reason = 0
     for _ in range(200):
         s_try = min(1.0, s + ds)
-        mu_b.value = (1.0 - s_try) * mu_start
+        mu_b.value = mu_start + s_try * (target - mu_start)
         ok, reason, its = snes_solve(snes, x, w, bcs, comm)
         its_total += its
         if ok:
             s = s_try
             w_good[:] = w.x.array
             if s >= 1.0:
-                mu_b.value = 0.0
+                mu_b.value = target
                 return True, reason, its_total
             ds *= 1.5
         else:
@@ -221,5 +223,5 @@ def continuation_solve(snes, x, w, bcs, mu_b, mu_start, comm, max_levels: int = 
             ds *= 0.25
             if ds < 0.25**max_levels:
                 break
-    mu_b.value = 0.0
+    mu_b.value = target
     return False, reason, its_total

@@ -57,7 +57,8 @@ class FemRun:
         self.seconds_per_tau = seconds_per_tau
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.prob = setup(comm, params)
-        self.mu_start = initial_state(self.prob, params)   # the jump to 0 is made by continuation
+        # the jump to 0 is made by continuation (or the ramp of numerics.bath_ramp)
+        self.mu0 = self.mu_start = initial_state(self.prob, params)
         self.snes, self.callbacks, self.guard = create_snes(self.prob, self.prob.bcs, comm,
                                                             self.num, petsc_options)
         self.x = compat.petsc_vec(self.prob.w)
@@ -183,8 +184,9 @@ class FemRun:
         prob.dt.value = dt
         prob.theta.value = 1.0 if self.damped_from is not None else th
         prob.w.x.array[:] = prob.w_n.x.array
+        target = self.bath_value(tau + dt)
         ok, reason, its = continuation_solve(self.snes, self.x, prob.w, prob.bcs, prob.mu_b,
-                                             self.mu_start, self.comm)
+                                             self.mu_start, self.comm, target=target)
         if not ok and self.mu_start != 0.0 and k < len(self.grid) // 4:
             # The jump at t = 0+: on a mesh whose surface cell is much thicker than the
             # swollen layer of a tiny first step, the discrete step may have no solution
@@ -195,9 +197,14 @@ class FemRun:
         self.stats["newton_iterations"] += its
         self.flux_consistent += self.post.step_inflow()
         self.flux_pointwise += self.post.pointwise_inflow(dt, th)
-        self.mu_start = 0.0
+        self.mu_start = target
         prob.w_n.x.array[:] = prob.w.x.array
         return None
+
+    def bath_value(self, tau: float) -> float:
+        """mu on the bath at ``tau``: 0, or on the linear ramp of numerics.bath_ramp."""
+        ramp = self.num.bath_ramp
+        return self.mu0 * max(0.0, 1.0 - tau / ramp) if ramp > 0 else 0.0
 
     def accept(self, tau) -> None:
         self.record(tau)
@@ -217,7 +224,8 @@ class FemRun:
                 f"{self.num.max_cutbacks} step halvings (last step {dt:.3g}, reason "
                 f"{reason}); the result up to that time is kept{where}. Try a smaller "
                 "numerics.first_step, more numerics.n_steps or a finer mesh "
-                "(numerics.n_elements).")
+                + ("at the bath (geometry.mesh), or numerics.bath_ramp (docs/meshes.md)."
+                   if self.on_mesh else "(numerics.n_elements)."))
 
     # ---- the run ----
     def _march(self, bar, start) -> None:

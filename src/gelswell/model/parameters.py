@@ -164,6 +164,8 @@ class Numerics:
     snes_atol: float = 1e-10     # round-off floor of the residual is about 3e-12
     snes_max_it: int = 30
     fd_points: int = 200         # cells of the fd solver (its own radial grid)
+    bath_ramp: float = 0.0       # fem: tau over which the bath's mu goes linearly from mu0 to
+    #                              0 (0: the jump at t = 0+ of the model; docs/meshes.md)
     time_scale: str = "paper"    # "paper": t = tau a^2 / D(J_inf); "physical": t = tau a^2 / D0
 
     def __post_init__(self) -> None:
@@ -180,6 +182,7 @@ class Numerics:
                     f"numerics.{name} = {v!r} is not allowed: it must be a non-negative integer.")
         for name in ("grading", "first_step", "snes_rtol", "snes_atol", "log_floor"):
             _positive(f"numerics.{name}", getattr(self, name))
+        _non_negative("numerics.bath_ramp", self.bath_ramp)
         _finite("numerics.theta", self.theta)
         if not 0.5 <= self.theta <= 1.0:
             raise ParameterError(

@@ -1,0 +1,166 @@
+"""Gels on gmsh meshes (docs/meshes.md): the committed meshes, their checks, the surface
+energy of the membrane, the prepared state, and what bad mesh input gets (exit 2, one
+sentence)."""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gelswell.errors import ParameterError
+from gelswell.model import constitutive as cl
+from gelswell.model import membrane
+from gelswell.model.presets import preset
+
+ROOT = Path(__file__).resolve().parent.parent
+MESHES = ROOT / "meshes"
+UNDER_MPI = int(os.environ.get("OMPI_COMM_WORLD_SIZE", "1")) > 1
+
+
+def _on(shape: str, mesh: str, name: str = "free"):
+    return preset(name).with_values({"geometry.shape": shape, "geometry.mesh": mesh})
+
+
+def test_a_mesh_shape_needs_a_mesh_and_a_1d_shape_refuses_one():
+    with pytest.raises(ParameterError, match="needs geometry.mesh"):
+        preset("free").with_values({"geometry.shape": "solid"})
+    with pytest.raises(ParameterError, match="one-dimensional"):
+        preset("free").with_values({"geometry.mesh": "sphere-octant"})
+
+
+@pytest.mark.parametrize("law", ["paper", "thin-shell"])
+def test_surface_energy_from_invariants_is_the_energy_of_the_stretches(law):
+    c = cl.Coefficients(n=1e-3, alpha=300, chi0=0.49, chi1=0.04, beta=1.5, delta=0.1,
+                        g_m=0.5, h_over_a=0.1, law=law)
+    rng = np.random.default_rng(3)
+    l1, l2 = rng.uniform(0.7, 3.0, 20), rng.uniform(0.7, 3.0, 20)
+    np.testing.assert_allclose(membrane.energy_invariants(l1**2 + l2**2, l1 * l2, c),
+                               membrane.energy(l1, l2, c), rtol=1e-13)
+
+
+def test_committed_meshes_pass_their_check():
+    """meshes/generate.py check: names, dimensions, every boundary facet in one group, the
+    bath on the exact surface (needs only meshio)."""
+    proc = subprocess.run([sys.executable, str(MESHES / "generate.py"), "check"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert " 0 failed" in proc.stdout, proc.stdout
+
+
+@pytest.mark.parametrize("shape,mesh", [("axisymmetric", "sphere-axisymmetric-coarse"),
+                                        ("solid", "sphere-octant-coarse")])
+def test_prepared_state_is_an_exact_discrete_solution(shape, mesh):
+    """The uniform, stress-free J0 with mu = mu0 solves the discrete equations (residual at
+    round-off): kinematics, held boundaries and the (u, mu, p) coupling agree; the dry
+    volume and bath area are those of the unit sphere's part."""
+    from mpi4py import MPI
+
+    from gelswell.fem import compat
+    from gelswell.fem.post_mesh import MeshPost
+    from gelswell.fem.problem import initial_state, setup
+    p = _on(shape, mesh, "membrane-2.24MPa")
+    prob = setup(MPI.COMM_WORLD, p)
+    mu0 = initial_state(prob, p)
+    prob.mu_b.value = mu0
+    L = compat.form(prob.residual)
+    b = compat.create_vector(L)
+    compat.assemble_vector(b, L)
+    from petsc4py import PETSc
+    b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    compat.set_bc(b, prob.bcs, compat.petsc_vec(prob.w), -1.0)
+    # the membrane's load on the prepared state is not zero: compare with the free case
+    free = setup(MPI.COMM_WORLD, _on(shape, mesh))
+    initial_state(free, _on(shape, mesh))
+    free.mu_b.value = mu0
+    Lf = compat.form(free.residual)
+    bf = compat.create_vector(Lf)
+    compat.assemble_vector(bf, Lf)
+    bf.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    compat.set_bc(bf, free.bcs, compat.petsc_vec(free.w), -1.0)
+    assert bf.norm() < 1e-12
+    assert b.norm() > 1e3 * bf.norm()        # the membrane term is there
+    post = MeshPost(free, _on(shape, mesh), MPI.COMM_WORLD)
+    s = post.surface()
+    l0 = p.material.J0 ** (1 / 3)
+    assert abs(s["stretch"] - l0) < 1e-12
+    assert abs(s["uptake"]) < 1e-12
+    for name in post.points:
+        assert abs(s[name] - l0) < 1e-12, name
+    parts = 1 / 3 if shape == "axisymmetric" else math.pi / 6    # int r dA; octant volume
+    assert abs(post.volume0 - parts) < 0.01 * parts
+
+
+def test_homogeneous_deformation_has_the_exact_surface_invariants():
+    """F = lambda I on the octant: l1^2 + l2^2 = 2 lambda^2, l1 l2 = lambda^2 on the bath."""
+    import ufl
+    from mpi4py import MPI
+
+    from gelswell.fem import compat
+    from gelswell.fem.problem import setup
+    prob = setup(MPI.COMM_WORLD, _on("solid", "sphere-octant-coarse"))
+    lam = 1.7
+    prob.w.sub(0).interpolate(lambda x: (lam - 1) * x)
+    u = ufl.split(prob.w)[0]
+    I1, Js = prob.geom.surface_invariants(u)
+    ds = prob.ds_of("bath")
+    area = compat.assemble_scalar(MPI.COMM_WORLD, compat.form(1.0 * ds))
+    for e, exact in ((I1, 2 * lam**2), (Js, lam**2)):
+        val = compat.assemble_scalar(MPI.COMM_WORLD, compat.form(e * ds)) / area
+        assert abs(val - exact) < 1e-12
+
+
+# ------------------------------------------------------------------ bad input ----
+def _run(*args, timeout=120):
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
+    env["PYTHONPATH"] = str(ROOT / "src")
+    return subprocess.run([sys.executable, "-m", "gelswell", "run", "--quiet", *args],
+                          capture_output=True, text=True, timeout=timeout, env=env)
+
+
+def _one_sentence(proc) -> str:
+    assert proc.returncode == 2, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    return lines[0]
+
+
+def _edited(tmp_path, name: str, old: str, new: str) -> Path:
+    text = (MESHES / f"{name}.msh").read_text()
+    assert old in text
+    out = tmp_path / f"{name}-edited.msh"
+    out.write_text(text.replace(old, new))
+    return out
+
+
+@pytest.mark.skipif(UNDER_MPI, reason="starts its own processes")
+@pytest.mark.parametrize("case", ["missing", "not-a-mesh", "2d-as-solid", "3d-as-axisym",
+                                  "unknown-group", "no-bath", "fd"])
+def test_bad_mesh_input_is_one_sentence_and_exit_2(tmp_path, case):
+    shape, mesh, extra = "axisymmetric", "sphere-axisymmetric-coarse", []
+    if case == "missing":
+        mesh = str(tmp_path / "nothing.msh")
+        expect = "no such file"
+    elif case == "not-a-mesh":
+        mesh = str(tmp_path / "junk.msh")
+        Path(mesh).write_text("this is not a mesh\n")
+        expect = "cannot be read"
+    elif case == "2d-as-solid":
+        shape, expect = "solid", "2-D mesh"
+    elif case == "3d-as-axisym":
+        mesh, expect = "sphere-octant-coarse", "3-D mesh"
+    elif case == "unknown-group":
+        mesh = str(_edited(tmp_path, "sphere-axisymmetric-coarse", '"axis"', '"spindle"'))
+        expect = "spindle"
+    elif case == "no-bath":
+        mesh = str(_edited(tmp_path, "sphere-axisymmetric-coarse", '"bath"', '"axis2"'))
+        expect = "axis2"
+    else:
+        extra, expect = ["--solver", "fd"], "one-dimensional"
+    proc = _run("--set", f"geometry.shape={shape}", "--set", f"geometry.mesh={mesh}",
+                "--hours", "1", "--out", str(tmp_path / "o"), *extra)
+    assert expect in _one_sentence(proc)
