@@ -164,3 +164,73 @@ def test_bad_mesh_input_is_one_sentence_and_exit_2(tmp_path, case):
     proc = _run("--set", f"geometry.shape={shape}", "--set", f"geometry.mesh={mesh}",
                 "--hours", "1", "--out", str(tmp_path / "o"), *extra)
     assert expect in _one_sentence(proc)
+
+
+# ------------------------------------------------- against the 1-D sphere ----
+#: a preswollen gel: from the paper's near-dry J0 = 1.02 the surface layer creases in 2-D and
+#: 3-D (docs/meshes.md), and only the 1-D solution is the symmetric branch
+PRESWOLLEN = {"free": {"material.J0": 15.0}, "membrane-2.24MPa": {"material.J0": 2.0}}
+HOURS = np.array([0.5, 1, 2, 5, 10, 15])
+
+
+def _history_difference(res, ref) -> dict:
+    T = HOURS * 3600.0
+    lam = np.interp(T, ref.time_s, ref.stretch)
+    return {k: float(np.max(np.abs(np.interp(T, res.time_s, v) - lam)))
+            for k, v in res.series.items() if k.startswith("stretch")}
+
+
+@pytest.fixture(scope="module")
+def reference_1d():
+    import gelswell
+    return {case: gelswell.simulate(preset(case).with_values(PRESWOLLEN[case]), solver="fem",
+                                    hours=15) for case in PRESWOLLEN}
+
+
+@pytest.mark.skipif(UNDER_MPI, reason="serial runs")
+@pytest.mark.parametrize("case,shape,mesh,tol", [
+    ("free", "axisymmetric", "sphere-axisymmetric-coarse", 5e-4),
+    ("membrane-2.24MPa", "axisymmetric", "sphere-axisymmetric-coarse", 5e-4),
+    ("free", "solid", "sphere-octant-coarse", 5e-3)])
+def test_sphere_meshes_reproduce_the_1d_sphere(reference_1d, case, shape, mesh, tol):
+    """Surface stretch (area), the stretches on the axes, the water balance and the mean
+    surface stress of the coarse sphere meshes against the 1-D sphere at 0.5-15 h.  The
+    coarse octant (bath cells 0.15 a, 3k dofs) is allowed 5e-3; the finer meshes come
+    closer (docs/verification.md, benchmarks/meshes_vs_1d.py)."""
+    import gelswell
+    ref = reference_1d[case]
+    p = preset(case).with_values({**PRESWOLLEN[case], "geometry.shape": shape,
+                                  "geometry.mesh": mesh})
+    res = gelswell.simulate(p, solver="fem", hours=15)
+    diff = _history_difference(res, ref)
+    assert set(diff) >= {"stretch", *(("stretch_axis", "stretch_equator")
+                                      if shape == "axisymmetric" else
+                                      ("stretch_x", "stretch_y", "stretch_z"))}
+    assert max(diff.values()) < tol, diff
+    # water: the consistent inflow through the bath equals the volume change
+    assert np.max(np.abs(res.flux_integral - res.water_uptake)) < 1e-6
+    T = HOURS * 3600.0
+    s, s1 = (np.interp(T, r.time_s, r.surface_stress_Pa) for r in (res, ref))
+    if case == "free":      # 0 in 1-D: compare with the network's modulus N k T
+        assert np.max(np.abs(s)) < 0.01 * p.n * p.material.stress_unit
+    else:
+        assert np.max(np.abs(s - s1)) < 0.01 * np.max(np.abs(s1))
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(not UNDER_MPI, reason="needs mpirun -n 2")
+def test_octant_in_parallel_equals_serial():
+    from mpi4py import MPI
+
+    from gelswell.fem.solver import solve
+    p = preset("membrane-2.24MPa").with_values(
+        {**PRESWOLLEN["membrane-2.24MPa"], "geometry.shape": "solid",
+         "geometry.mesh": "sphere-octant-coarse",
+         "numerics.n_steps": 40})
+    serial = solve(p, 0.5, seconds_per_tau=1.0, comm=MPI.COMM_SELF, xdmf=False)
+    par = solve(p, 0.5, seconds_per_tau=1.0, comm=MPI.COMM_WORLD, xdmf=False)
+    if MPI.COMM_WORLD.rank == 0:
+        assert par.stats["mpi_size"] == 2 and par.stats["dofs"] == serial.stats["dofs"]
+        for k, v in serial.series.items():
+            np.testing.assert_allclose(par.series[k], v, rtol=1e-8, atol=1e-8 * np.max(
+                np.abs(v)) + 1e-12, err_msg=k)

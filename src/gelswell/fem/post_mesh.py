@@ -78,10 +78,16 @@ class MeshPost:
         self.b_num = compat.create_vector(self.f_lump_num)
         den = compat.create_vector(compat.form(q * ds))
         self._assemble(den, compat.form(q * ds))
-        self.den = den.array.copy()
+        self.den = self._local(den)
         self.on_bath = np.nonzero(self.den > 0)[0]
         self.on_bath = self.on_bath[self.on_bath < self.V1.dofmap.index_map.size_local]
         self.x1 = self.V1.tabulate_dof_coordinates()
+
+    @staticmethod
+    def _local(b) -> np.ndarray:
+        """The owned and ghost entries of ``b`` (the layout of a Function's x.array)."""
+        with b.localForm() as loc:
+            return loc.array.copy()
 
     def _assemble(self, b, f) -> None:
         with b.localForm() as loc:
@@ -142,7 +148,7 @@ class MeshPost:
         self._assemble(self.b_num, self.f_lump_num)
         vals = np.zeros(len(self.den))
         on = self.den > 0
-        vals[on] = self.b_num.array[on] / self.den[on]
+        vals[on] = self._local(self.b_num)[on] / self.den[on]
         return vals * self.unit
 
     def extreme_stress(self, tau: float) -> float:

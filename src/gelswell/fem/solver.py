@@ -28,6 +28,7 @@ from gelswell.fem.snes import (
     create_snes,
     petsc_error_sentence,
 )
+from gelswell.geometry.radial import CREASE_SWELLING_RATIO
 from gelswell.model import equilibrium
 from gelswell.model.parameters import Parameters, from_dict
 from gelswell.results import RunRecorder, SwellingResult, outdir
@@ -64,8 +65,9 @@ class FemRun:
         self.x = compat.petsc_vec(self.prob.w)
         self.on_mesh = self.prob.geom.on_mesh
         self.post = (MeshPost if self.on_mesh else Post)(self.prob, params, comm)
-        self.run = RunRecorder(params, "fem", seconds_per_tau, equilibrium.solve(params).stretch,
-                               self.prob.geom)
+        eq = equilibrium.solve(params)
+        self.swelling = eq.J / params.material.J0     # J_inf / J0 (the creasing hint)
+        self.run = RunRecorder(params, "fem", seconds_per_tau, eq.stretch, self.prob.geom)
         self.grid = time_grid(tau_end, self.num.n_steps, self.num.first_step)
         if profile_tau is None:
             profile_tau = output_times(self.grid, self.num.n_profiles)
@@ -225,7 +227,15 @@ class FemRun:
                 f"{reason}); the result up to that time is kept{where}. Try a smaller "
                 "numerics.first_step, more numerics.n_steps or a finer mesh "
                 + ("at the bath (geometry.mesh), or numerics.bath_ramp (docs/meshes.md)."
-                   if self.on_mesh else "(numerics.n_elements)."))
+                   if self.on_mesh else "(numerics.n_elements).") + self._crease_hint())
+
+    def _crease_hint(self) -> str:
+        if not self.on_mesh or self.swelling <= CREASE_SWELLING_RATIO:
+            return ""
+        return (f" The gel swells J_inf/J0 = {self.swelling:.3g}-fold, beyond the creasing "
+                f"threshold of a swelling surface layer (about {CREASE_SWELLING_RATIO:g}): in "
+                "2-D and 3-D its surface creases, which the symmetric solution cannot follow "
+                "(a preswollen gel, larger material.J0, stays below it; docs/meshes.md).")
 
     # ---- the run ----
     def _march(self, bar, start) -> None:
