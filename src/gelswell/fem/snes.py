@@ -124,8 +124,26 @@ def set_default_options(prefix: str, defaults: dict, overrides: dict | None):
     return restore
 
 
-#: options that PETSc reads only when the first step is solved (checked at the end of the run)
-LATE_OPTIONS = ("mat_",)
+#: options that PETSc reads only when the first step is solved (checked at the end of the run):
+#: the factorisation's, and those of the sub-solvers and preconditioners set up at the first
+#: solve (an iterative solver, docs/meshes.md)
+LATE_OPTIONS = ("mat_", "sub_", "pc_hypre_", "pc_gamg_", "mg_", "pc_fieldsplit_",
+                "fieldsplit_")
+#: preconditioners that factorise (the default MUMPS applies to them only)
+FACTORISING = ("lu", "cholesky", "ilu", "icc")
+
+
+def _defaults(overrides: dict | None) -> dict:
+    """The default options, without the factorisation's solver type when the user chose a
+    preconditioner that does not factorise (it would be an unused option)."""
+    out = dict(DEFAULT_PETSC_OPTIONS)
+    opts = PETSc.Options()
+    pc = (overrides or {}).get("pc_type") or (opts.getString(OPTIONS_PREFIX + "pc_type")
+                                              if opts.hasName(OPTIONS_PREFIX + "pc_type")
+                                              else "lu")
+    if str(pc) not in FACTORISING or str(pc) in ("ilu", "icc"):
+        out.pop("pc_factor_mat_solver_type")
+    return out
 
 
 def given_options(prefix: str = OPTIONS_PREFIX) -> str:
@@ -150,7 +168,7 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None):
     A = compat.create_matrix(problem.a)
     snes = PETSc.SNES().create(comm)
     snes.setOptionsPrefix(OPTIONS_PREFIX)
-    restore = set_default_options(OPTIONS_PREFIX, DEFAULT_PETSC_OPTIONS, petsc_options)
+    restore = set_default_options(OPTIONS_PREFIX, _defaults(petsc_options), petsc_options)
     snes.setFunction(problem.F, b)
     snes.setJacobian(problem.J, A)
     # stol = 0: a step shortened by the domain guard must not count as convergence

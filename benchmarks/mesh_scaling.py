@@ -1,0 +1,57 @@
+"""Wall time against degrees of freedom of the 3-D octant (docs/performance.md): the same
+short run (membrane-2.24MPa preswollen to J0 = 2, 1 h, numerics.n_steps steps) on the
+octant meshes, serial or under MPI, with the direct solver (MUMPS) or an iterative one
+(GMRES preconditioned by block Jacobi / ILU(0) per rank, through the gelswell_ PETSc options).
+
+    .venv/bin/python benchmarks/mesh_scaling.py [--solver direct|iterative] [--steps 40]
+    mpirun -n 2 .venv/bin/python benchmarks/mesh_scaling.py ...
+
+prints one JSON line per mesh (rank 0): dofs, ranks, wall time, steps, Newton iterations and
+the final stretch (the runs of one mesh must agree whatever the solver and the ranks).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from mpi4py import MPI
+
+from gelswell.fem.solver import solve
+from gelswell.model import timescale
+from gelswell.model.presets import preset
+
+MESHES = ("sphere-octant-coarse", "sphere-octant", "sphere-octant-fine")
+ITERATIVE = {"ksp_type": "gmres", "pc_type": "bjacobi", "sub_pc_type": "ilu",
+             "ksp_rtol": "1e-10", "ksp_atol": "1e-14", "ksp_max_it": "2000"}
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--solver", choices=("direct", "iterative"), default="direct")
+    ap.add_argument("--steps", type=int, default=40)
+    ap.add_argument("--meshes", default=",".join(MESHES))
+    ap.add_argument("--hours", type=float, default=1.0)
+    a = ap.parse_args(argv)
+    comm = MPI.COMM_WORLD
+    for mesh in a.meshes.split(","):
+        p = preset("membrane-2.24MPa").with_values(
+            {"material.J0": 2.0, "geometry.shape": "solid", "geometry.mesh": mesh,
+             "numerics.n_steps": a.steps})
+        spt = timescale.time_unit_s(p)
+        opts = ITERATIVE if a.solver == "iterative" else None
+        comm.barrier()
+        t = time.perf_counter()
+        res = solve(p, 3600 * a.hours / spt, seconds_per_tau=spt, comm=comm, xdmf=False,
+                    petsc_options=opts)
+        wall = time.perf_counter() - t
+        if comm.rank == 0:
+            print(json.dumps({"mesh": mesh, "dofs": res.stats["dofs"], "ranks": comm.size,
+                              "solver": a.solver, "wall_s": round(wall, 2),
+                              "steps": res.stats["steps"],
+                              "newton": res.stats["newton_iterations"],
+                              "final_stretch": res.final_stretch}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
