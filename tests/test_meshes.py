@@ -139,7 +139,7 @@ def _edited(tmp_path, name: str, old: str, new: str) -> Path:
 
 @pytest.mark.skipif(UNDER_MPI, reason="starts its own processes")
 @pytest.mark.parametrize("case", ["missing", "not-a-mesh", "2d-as-solid", "3d-as-axisym",
-                                  "unknown-group", "no-bath", "fd"])
+                                  "unknown-group", "no-bath", "fd", "creasing"])
 def test_bad_mesh_input_is_one_sentence_and_exit_2(tmp_path, case):
     shape, mesh, extra = "axisymmetric", "sphere-axisymmetric-coarse", []
     if case == "missing":
@@ -159,8 +159,12 @@ def test_bad_mesh_input_is_one_sentence_and_exit_2(tmp_path, case):
     elif case == "no-bath":
         mesh = str(_edited(tmp_path, "sphere-axisymmetric-coarse", '"bath"', '"axis2"'))
         expect = "axis2"
-    else:
+    elif case == "fd":
         extra, expect = ["--solver", "fd"], "one-dimensional"
+    else:                                   # the paper's near-dry J0 = 1.02
+        expect = "creasing threshold"
+    if case != "creasing":
+        extra += ["--set", "material.J0=15"]
     proc = _run("--set", f"geometry.shape={shape}", "--set", f"geometry.mesh={mesh}",
                 "--hours", "1", "--out", str(tmp_path / "o"), *extra)
     assert expect in _one_sentence(proc)

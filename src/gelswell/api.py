@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from gelswell.errors import ParameterError, SolverFailure
+from gelswell.geometry.radial import CREASE_SWELLING_RATIO
 from gelswell.model import equilibrium, timescale
 from gelswell.model.parameters import Numerics, Parameters
 from gelswell.mpi import is_root
@@ -51,6 +52,22 @@ def end_tau(params: Parameters, *, t_end: float | None = None, hours: float | No
 MIN_FIRST_STEP = 1e-100
 
 
+def _check_creasing(params: Parameters, J_inf: float) -> None:
+    """A gel on a mesh that swells beyond the creasing threshold is refused: its surface
+    creases, and the symmetric solution, the only one computed, is unstable there (the 2-D
+    or 3-D Newton iteration fails once the mesh resolves the creases; docs/meshes.md)."""
+    ratio = J_inf / params.material.J0
+    if not params.geometry.on_mesh or ratio <= CREASE_SWELLING_RATIO:
+        return
+    raise ParameterError(
+        f"geometry.shape = {params.geometry.shape!r} is refused for these parameters: the gel "
+        f"would swell J_inf/J0 = {ratio:.3g}-fold, beyond the creasing threshold of a swelling "
+        f"surface layer (about {CREASE_SWELLING_RATIO:g}), where its surface creases and the "
+        "symmetric solution gelswell computes is unstable in 2-D and 3-D; start preswollen "
+        f"(material.J0 >= {J_inf / CREASE_SWELLING_RATIO:.3g}) or use a 1-D shape "
+        "(docs/meshes.md).")
+
+
 def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: float) -> None:
     """Refuse, in one sentence, what a transient run would silently get wrong: an initial
     state already beyond the final one, a first step past the end time, and a parameter the
@@ -66,6 +83,7 @@ def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: 
             "numerics.bath_ramp is not allowed with solver fd: the reduced solver makes the "
             "jump at t = 0+ of the model (the ramp is a fem start-up option).")
     eq = equilibrium.solve(params)
+    _check_creasing(params, eq.J)
     if params.material.J0 >= eq.J:
         raise ParameterError(
             f"material.J0 = {params.material.J0!r} is not allowed for these parameters: it is "
