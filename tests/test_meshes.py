@@ -231,8 +231,11 @@ def test_octant_in_parallel_equals_serial():
         {**PRESWOLLEN["membrane-2.24MPa"], "geometry.shape": "solid",
          "geometry.mesh": "sphere-octant-coarse",
          "numerics.n_steps": 40})
-    serial = solve(p, 0.5, seconds_per_tau=1.0, comm=MPI.COMM_SELF, xdmf=False)
+    # the parallel run first: its forms are compiled by rank 0 alone (dolfinx's mpi_jit);
+    # two serial runs compiling the same 3-D forms at once wait on each other's cache file
+    # and one may time out, leaving the other rank alone in the next collective call
     par = solve(p, 0.5, seconds_per_tau=1.0, comm=MPI.COMM_WORLD, xdmf=False)
+    serial = solve(p, 0.5, seconds_per_tau=1.0, comm=MPI.COMM_SELF, xdmf=False)
     if MPI.COMM_WORLD.rank == 0:
         assert par.stats["mpi_size"] == 2 and par.stats["dofs"] == serial.stats["dofs"]
         for k, v in serial.series.items():
