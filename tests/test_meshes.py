@@ -52,6 +52,25 @@ def test_committed_meshes_pass_their_check():
     assert " 0 failed" in proc.stdout, proc.stdout
 
 
+def _prepared_residual(params, mu_b=None):
+    """(problem, residual vector with the Dirichlet rows, mu0) of the prepared state, the
+    bath held at ``mu_b`` (default mu0: no jump)."""
+    from mpi4py import MPI
+    from petsc4py import PETSc
+
+    from gelswell.fem import compat
+    from gelswell.fem.problem import initial_state, setup
+    prob = setup(MPI.COMM_WORLD, params)
+    mu0 = initial_state(prob, params)
+    prob.mu_b.value = mu0 if mu_b is None else mu_b
+    L = compat.form(prob.residual)
+    b = compat.create_vector(L)
+    compat.assemble_vector(b, L)
+    b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    compat.set_bc(b, prob.bcs, compat.petsc_vec(prob.w), -1.0)
+    return prob, b, mu0
+
+
 @pytest.mark.parametrize("shape,mesh", [("axisymmetric", "sphere-axisymmetric-coarse"),
                                         ("solid", "sphere-octant-coarse")])
 def test_prepared_state_is_an_exact_discrete_solution(shape, mesh):
@@ -60,28 +79,11 @@ def test_prepared_state_is_an_exact_discrete_solution(shape, mesh):
     volume and bath area are those of the unit sphere's part."""
     from mpi4py import MPI
 
-    from gelswell.fem import compat
     from gelswell.fem.post_mesh import MeshPost
-    from gelswell.fem.problem import initial_state, setup
     p = _on(shape, mesh, "membrane-2.24MPa")
-    prob = setup(MPI.COMM_WORLD, p)
-    mu0 = initial_state(prob, p)
-    prob.mu_b.value = mu0
-    L = compat.form(prob.residual)
-    b = compat.create_vector(L)
-    compat.assemble_vector(b, L)
-    from petsc4py import PETSc
-    b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-    compat.set_bc(b, prob.bcs, compat.petsc_vec(prob.w), -1.0)
+    _, b, mu0 = _prepared_residual(p)
     # the membrane's load on the prepared state is not zero: compare with the free case
-    free = setup(MPI.COMM_WORLD, _on(shape, mesh))
-    initial_state(free, _on(shape, mesh))
-    free.mu_b.value = mu0
-    Lf = compat.form(free.residual)
-    bf = compat.create_vector(Lf)
-    compat.assemble_vector(bf, Lf)
-    bf.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-    compat.set_bc(bf, free.bcs, compat.petsc_vec(free.w), -1.0)
+    free, bf, _ = _prepared_residual(_on(shape, mesh), mu0)
     assert bf.norm() < 1e-12
     assert b.norm() > 1e3 * bf.norm()        # the membrane term is there
     post = MeshPost(free, _on(shape, mesh), MPI.COMM_WORLD)

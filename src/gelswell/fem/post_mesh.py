@@ -76,8 +76,9 @@ class MeshPost:
         q = ufl.TestFunction(self.V1)
         self.f_lump_num = compat.form(self.sigma_nn * q * ds)
         self.b_num = compat.create_vector(self.f_lump_num)
-        den = compat.create_vector(compat.form(q * ds))
-        self._assemble(den, compat.form(q * ds))
+        f_area = compat.form(q * ds)
+        den = compat.create_vector(f_area)
+        self._assemble(den, f_area)
         self.den = self._local(den)
         self.on_bath = np.nonzero(self.den > 0)[0]
         self.on_bath = self.on_bath[self.on_bath < self.V1.dofmap.index_map.size_local]

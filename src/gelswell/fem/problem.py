@@ -91,10 +91,11 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
         W = compat.mixed_space(msh, num.degree_u, num.degree_mu)
     w, w_n = fem.Function(W), fem.Function(W)
     w.name = "state"
-    u, mu = ufl.split(w)[:2]
-    u_n, mu_n = ufl.split(w_n)[:2]
     w_test = ufl.TestFunction(W)
-    v, q = ufl.split(w_test)[:2]
+    fields, tests = ufl.split(w), ufl.split(w_test)   # (u, mu) or, on a mesh, (u, mu, p)
+    u, mu = fields[:2]
+    u_n, mu_n = ufl.split(w_n)[:2]
+    v, q = tests[:2]
     c = constants(msh, params)
     dt = fem.Constant(msh, PETSc.ScalarType(num.first_step))
     theta = fem.Constant(msh, PETSc.ScalarType(num.theta))
@@ -113,7 +114,7 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
         # energy's bulk stiffness is ~1e4 times the shear modulus n), and the pointwise
         # p = mu - mu_mix(det F) of a displacement formulation locks; p is a P1 field and
         # p = mu - mu_mix(J) holds weakly (the Taylor-Hood pair of incompressible elasticity)
-        p, r = ufl.split(w)[2], ufl.split(w_test)[2]
+        p, r = fields[2], tests[2]
         FinvT = ufl.inv(F).T
         s = c.n * (F - FinvT) - p * J * FinvT
         R_pres = (p - cl.pore_pressure(J, mu, c)) * r * wgt * dx

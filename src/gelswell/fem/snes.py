@@ -129,19 +129,19 @@ def set_default_options(prefix: str, defaults: dict, overrides: dict | None):
 #: solve (an iterative solver, docs/meshes.md)
 LATE_OPTIONS = ("mat_", "sub_", "pc_hypre_", "pc_gamg_", "mg_", "pc_fieldsplit_",
                 "fieldsplit_")
-#: preconditioners that factorise (the default MUMPS applies to them only)
-FACTORISING = ("lu", "cholesky", "ilu", "icc")
+#: the direct preconditioners: the default factorisation package (MUMPS) applies to them only
+DIRECT = ("lu", "cholesky")
 
 
 def _defaults(overrides: dict | None) -> dict:
-    """The default options, without the factorisation's solver type when the user chose a
-    preconditioner that does not factorise (it would be an unused option)."""
+    """The default options, without the factorisation package when the user chose a
+    preconditioner other than a direct one (it would be an unused option)."""
     out = dict(DEFAULT_PETSC_OPTIONS)
     opts = PETSc.Options()
     pc = (overrides or {}).get("pc_type") or (opts.getString(OPTIONS_PREFIX + "pc_type")
                                               if opts.hasName(OPTIONS_PREFIX + "pc_type")
                                               else "lu")
-    if str(pc) not in FACTORISING or str(pc) in ("ilu", "icc"):
+    if str(pc) not in DIRECT:
         out.pop("pc_factor_mat_solver_type")
     return out
 
