@@ -5,15 +5,18 @@
 For the three paper cases, 15 h (paper time scale).  Error: the largest relative error of the
 surface stretch at 0.5, 1, 2, 5, 10, 15 h against a reference 4x finer in space and time than
 the finest FEM setting shown (FEM, n_elements x4 and n_steps x4), cross-checked against the FD
-solver at high resolution.  Methods: the FEM (MUMPS LU, the default), the same FEM with PETSc's
-own LU (``petsc_options={"pc_factor_mat_solver_type": "petsc"}``), the FD solver and the
-peer (benchmarks/peer_bdf.py).  Every refinement of the step count keeps the time grid's growth
-rate of the default grid (240 steps, first step 1e-8), as benchmarks/bench_fem.py does.
+solver at high resolution.  Methods: the FEM as it is by default (adaptive steps to
+``numerics.time_tol``, PETSc's own LU, the forms kept between runs: fem/reuse.py), the FEM
+of 0.2.0 (``FEM-0.2``: geometric steps, MUMPS), the FD solver with adaptive steps and with
+geometric steps, and the peer (benchmarks/peer_bdf.py).  Every refinement of a geometric
+step count keeps the growth rate of the 0.2.0 default grid (240 steps, first step 1e-8), as
+benchmarks/bench_fem.py does; adaptive runs land on the six times (their output times).
 Wall time: in-process, after one warm-up run per solver and preset (so the FEM's JIT compile is
-not counted), best of 3.  The ratios at matched error come from piecewise-linear interpolation
-of log(wall) against log(error) along each method's Pareto front (outside the measured
-range the cheapest (dearest) setting's time is given as a bound, ``<=`` (``>``), and so is
-the ratio).
+not counted), best of 3; "first" is the first of the 3 (for the FEM: the run that builds the
+discretisation of that mesh, the later ones reuse it).  The ratios at matched error come
+from piecewise-linear interpolation of log(wall) against log(error) along each method's
+Pareto front (outside the measured range the cheapest (dearest) setting's time is given as a
+bound, ``<=`` (``>``), and so is the ratio).
 The error is that of what a user gets: ``SwellingResult.stretch_at`` (linear interpolation
 between the stored steps) for FEM and FD, BDF's dense output for the peer.  A second column
 gives FEM's and FD's worst error at their own step times in 0.5-15 h (reference: a cubic
@@ -43,6 +46,9 @@ HOURS = np.array([0.5, 1, 2, 5, 10, 15])
 CASES = ("free", "membrane-1.14MPa", "membrane-2.24MPa")
 FEM_SET = [(30, 60), (60, 120), (120, 240), (240, 480)]     # (n_elements, n_steps)
 FD_SET = [(50, 60), (100, 120), (200, 240), (400, 480)]     # (n_points, n_steps)
+FEM_ADAPTIVE_SET = [(30, 1e-3), (60, 1e-3), (60, 3e-4), (120, 3e-4), (120, 1e-4),
+                    (120, 3e-5), (240, 3e-5)]               # (n_elements, time_tol)
+FD_ADAPTIVE_SET = [(100, 1e-3), (200, 3e-4), (200, 1e-4), (400, 1e-4), (400, 3e-5)]
 PEER_SET = [(50, 1e-4), (100, 1e-4), (100, 1e-5), (200, 1e-5), (200, 1e-6),
             (400, 1e-6)]                                     # (cells, rtol)
 TARGETS = (1e-4, 1e-3)
@@ -50,11 +56,24 @@ FIGURE = Path(__file__).resolve().parents[1] / "docs" / "figures" / "work_precis
 
 
 def steps(p, n_steps):
-    """Parameters with ``n_steps`` steps on the default grid's growth rate (15 h)."""
+    """Parameters with ``n_steps`` geometric steps on the growth rate of the 0.2.0 default
+    grid (240 steps, first step 1e-8, 15 h)."""
     tau_end, _ = end_tau(p, hours=15)
     c = growth_rate(tau_end, 240, 1e-8)
     first = tau_end * math.expm1(c / n_steps) / math.expm1(c)
-    return p.with_values({"numerics.n_steps": n_steps, "numerics.first_step": first})
+    return p.with_values({"numerics.stepping": "geometric", "numerics.n_steps": n_steps,
+                          "numerics.first_step": first})
+
+
+def adaptive(p, tol):
+    """Parameters with adaptive steps to ``time_tol``, and the six times as output times
+    (adaptive steps land on them)."""
+    return p.with_values({"numerics.stepping": "adaptive", "numerics.time_tol": tol})
+
+
+def outputs(p):
+    tau_end, spt = end_tau(p, hours=15)
+    return HOURS * 3600.0 / spt
 
 
 def history(res):
@@ -66,18 +85,25 @@ def history(res):
 
 
 def fem_run(p, m, n, lu="mumps"):
-    # the LU package always explicit: PETSc options persist between runs of one process
+    """The 0.2.0 default: geometric steps, MUMPS."""
     q = steps(p, n).with_values({"numerics.n_elements": m})
     return history(simulate(q, solver="fem", hours=15, xdmf=False,
                             petsc_options={"pc_factor_mat_solver_type": lu}))
 
 
-def fem_petsc_lu(p, m, n):
-    return fem_run(p, m, n, lu="petsc")
+def fem_adaptive(p, m, tol):
+    """The default: adaptive steps, PETSc's LU (serial 1-D), the forms kept between runs."""
+    q = adaptive(p, tol).with_values({"numerics.n_elements": m})
+    return history(simulate(q, solver="fem", hours=15, xdmf=False, profile_tau=outputs(p)))
 
 
 def fd_run(p, m, n):
     return history(simulate(steps(p, n), solver="fd", hours=15, n_points=m))
+
+
+def fd_adaptive(p, m, tol):
+    return history(simulate(adaptive(p, tol), solver="fd", hours=15, n_points=m,
+                            profile_tau=outputs(p)))
 
 
 def peer_run(p, cells, rtol):
@@ -96,17 +122,21 @@ def step_error(hist, spline):
     return float(np.max(np.abs(lam[sel] - ref) / ref))
 
 
-RUNNERS = {"FEM": (fem_run, FEM_SET), "FEM-petscLU": (fem_petsc_lu, FEM_SET),
-           "FD": (fd_run, FD_SET), "peer": (peer_run, PEER_SET)}
+RUNNERS = {"FEM": (fem_adaptive, FEM_ADAPTIVE_SET), "FEM-0.2": (fem_run, FEM_SET),
+           "FD": (fd_adaptive, FD_ADAPTIVE_SET), "FD-geometric": (fd_run, FD_SET),
+           "peer": (peer_run, PEER_SET)}
 
 
 def best_of(fn, repeats):
-    best, out = math.inf, None
+    """(best wall time, first wall time, output)."""
+    best, first, out = math.inf, None, None
     for _ in range(repeats):
         t0 = time.perf_counter()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+        wall = time.perf_counter() - t0
+        first = wall if first is None else first
+        best = min(best, wall)
+    return best, first, out
 
 
 def at_error(points, target):
@@ -167,14 +197,16 @@ def measure(quick, repeats):
             fn(p, *settings[0])                           # warm-up (JIT, caches)
             for s in settings:
                 try:
-                    wall, (lam, hist, stats) = best_of(lambda: fn(p, *s), repeats)
+                    wall, first, (lam, hist, stats) = best_of(lambda: fn(p, *s), repeats)
                     err = float(np.max(np.abs(lam - ref) / ref))
                     err_steps = step_error(hist, spline)
                 except Exception as exc:  # a coarse setting that fails is a data point too
                     print(f"#   {method} {s} failed: {exc}", flush=True)
                     wall, err, err_steps, stats = math.nan, math.nan, math.nan, {}
+                    first = math.nan
                 rows.append({"preset": name, "method": method, "setting": list(s),
-                             "wall_s": wall, "error": err, "error_at_steps": err_steps,
+                             "wall_s": wall, "first_wall_s": first, "error": err,
+                             "error_at_steps": err_steps,
                              "reference_cross_fd": cross, "stats": stats})
                 print(f"#   {method} {s}: {wall:.3f} s, {err:.2e} ({err_steps:.2e} at steps) "
                       f"{stats}", flush=True)
@@ -199,16 +231,19 @@ def ratio_table(rows):
 
 
 def plain_table(rows):
-    print("| preset | method | setting | wall s (best of 3) | worst rel. error at the six "
-          "times | worst rel. error at own steps 0.5-15 h |")
-    print("|---|---|---|---|---|---|")
-    label = {"FEM": "cells {} / steps {}", "FEM-petscLU": "cells {} / steps {}",
-             "FD": "points {} / steps {}", "peer": "cells {} / rtol {:g}"}
+    print("| preset | method | setting | wall s (best of 3) | first s | worst rel. error at "
+          "the six times | worst rel. error at own steps 0.5-15 h | steps | Newton its |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    label = {"FEM": "cells {} / time_tol {:g}", "FEM-0.2": "cells {} / steps {}",
+             "FD": "points {} / time_tol {:g}", "FD-geometric": "points {} / steps {}",
+             "peer": "cells {} / rtol {:g}"}
     for r in rows:
         s = label[r["method"]].format(*r["setting"])
         es = "(dense output)" if r["method"] == "peer" else f"{r['error_at_steps']:.2e}"
-        print(f"| {r['preset']} | {r['method']} | {s} | {r['wall_s']:.3f} | {r['error']:.2e} | "
-              f"{es} |")
+        st = r.get("stats", {})
+        print(f"| {r['preset']} | {r['method']} | {s} | {r['wall_s']:.3f} | "
+              f"{r.get('first_wall_s', math.nan):.3f} | {r['error']:.2e} | {es} | "
+              f"{st.get('steps', '')} | {st.get('newton_iterations', st.get('nfev', ''))} |")
 
 
 def figure(rows, path):
@@ -216,8 +251,8 @@ def figure(rows, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharey=True)
-    style = {"FEM": ("o", "C0"), "FEM-petscLU": ("D", "C3"), "FD": ("s", "C1"),
-             "peer": ("^", "C2")}
+    style = {"FEM": ("o", "C0"), "FEM-0.2": ("D", "C3"), "FD": ("s", "C1"),
+             "FD-geometric": ("v", "C4"), "peer": ("^", "C2")}
     for ax, name in zip(axes, CASES):
         for method in RUNNERS:
             pts = sorted((r["error"], r["wall_s"]) for r in rows

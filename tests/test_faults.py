@@ -80,7 +80,8 @@ BAD_INPUT = {
     "equilibrium N=1e-40": (["equilibrium", "--set", "material.N=1e-40"], "no equilibrium"),
     "equilibrium N=1e40": (["equilibrium", "--set", "material.N=1e40"],
                            "cannot be resolved in double precision"),
-    "n_steps=1": (["run", "--set", "numerics.n_steps=1", "--out", "{d}/o"], "n_steps"),
+    "n_steps=1": (["run", "--set", "numerics.stepping=geometric", "--set", "numerics.n_steps=1",
+                   "--out", "{d}/o"], "n_steps"),
     "first_step=1e-300": (["run", "--set", "numerics.first_step=1e-300", "--out", "{d}/o"],
                           "first_step"),
     "first_step past the end": (["run", "--hours", "0.01", "--set", "numerics.first_step=1",
@@ -91,7 +92,8 @@ BAD_INPUT = {
     "TOML not UTF-8": (["equilibrium", "--config", "{d}/latin1.toml"], "UTF-8"),
     "--config ''": (["equilibrium", "--config", ""], "--config ''"),
     "--preset ''": (["equilibrium", "--preset", ""], "--preset ''"),
-    "1_000": (["run", "--set", "numerics.n_steps=1_000", "--out", "{d}/o"], "underscores"),
+    "1_000": (["run", "--set", "numerics.stepping=geometric", "--set", "numerics.n_steps=1_000",
+               "--out", "{d}/o"], "underscores"),
     "J0 above equilibrium": (["run", "--set", "material.J0=40", "--out", "{d}/o"],
                              "equilibrium swelling ratio"),
     "fd with n_elements": (["run", "--solver", "fd", "--set", "numerics.n_elements=40",
@@ -187,7 +189,8 @@ def _consistent(folder: Path) -> tuple[dict, dict]:
     return s, h
 
 
-LONG_RUN = ["run", "--quiet", "--set", "numerics.n_steps=1200"]   # about 6 s
+LONG_RUN = ["run", "--quiet", "--set", "numerics.stepping=geometric", "--set",
+            "numerics.n_steps=1200"]   # about 6 s
 
 
 @pytest.mark.parametrize("sig,status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
@@ -266,7 +269,8 @@ def test_full_disk_is_one_sentence(tiny_disk, solver):
 # --------------------------------------------------------------------- ringing ----
 def test_crank_nicolson_ringing_is_damped(tmp_path):
     proc = gelswell("run", "--preset", "free", "--hours", "2", "--set",
-                    "numerics.n_elements=40", "--set", "numerics.n_steps=60", "--set",
+                    "numerics.n_elements=40", "--set", "numerics.stepping=geometric",
+                    "--set", "numerics.n_steps=60", "--set",
                     "geometry.a=1e-9", "--out", tmp_path)
     root = equilibrium.solve(preset("free")).stretch
     s = json.loads((tmp_path / "summary.json").read_text())
@@ -281,7 +285,8 @@ def test_crank_nicolson_ringing_is_damped(tmp_path):
 def test_ringing_left_at_the_end_is_a_failure(tmp_path):
     # the fd solver does not damp: its ringing is caught by simulate() (exit 3)
     proc = gelswell("run", "--solver", "fd", "--preset", "free", "--hours", "2", "--set",
-                    "numerics.n_steps=60", "--set", "geometry.a=1e-9", "--out", tmp_path)
+                    "numerics.stepping=geometric", "--set", "numerics.n_steps=60", "--set",
+                    "geometry.a=1e-9", "--out", tmp_path)
     assert proc.returncode == 3
     assert "Traceback" not in proc.stderr and "oscillates" in proc.stderr
     s = json.loads((tmp_path / "summary.json").read_text())

@@ -16,7 +16,7 @@ from gelswell.stepping import growth_rate
 
 
 def _coarse(name, **extra):
-    vals = {"numerics.n_elements": 120, "numerics.n_steps": 120}
+    vals = {"numerics.n_elements": 120, "numerics.stepping": "geometric", "numerics.n_steps": 120}
     vals.update(extra)
     return preset(name).with_values(vals)
 
@@ -52,7 +52,8 @@ def test_water_is_conserved(name):
 
 def _probe(params, tau_end, n_steps, c, n_el):
     first = tau_end * math.expm1(c / n_steps) / math.expm1(c)
-    p = params.with_values({"numerics.n_steps": n_steps, "numerics.first_step": first,
+    p = params.with_values({"numerics.stepping": "geometric", "numerics.n_steps": n_steps,
+                            "numerics.first_step": first,
                             "numerics.n_elements": n_el})
     res = solve(p, tau_end, seconds_per_tau=1.0, xdmf=False)
     s = np.array([0.25, 0.5, 0.75, 1.0])
@@ -97,7 +98,8 @@ def test_failure_stops_with_message_and_keeps_partial_results(tmp_path):
     # a membrane a million times stiffer than the paper's, with a far too large first step
     params = preset("membrane-2.24MPa").with_values({
         "membrane.G_m": 2.24e14, "numerics.first_step": 0.5, "numerics.max_cutbacks": 2,
-        "numerics.n_steps": 20, "numerics.n_elements": 20, "numerics.snes_max_it": 8})
+        "numerics.stepping": "geometric", "numerics.n_steps": 20, "numerics.n_elements": 20,
+        "numerics.snes_max_it": 8})
     with pytest.raises(SolverFailure) as info:
         solve(params, 5.0, seconds_per_tau=3600.0, out_dir=tmp_path, xdmf=False)
     msg = str(info.value)
@@ -113,7 +115,7 @@ def test_cli_run_writes_the_outputs(tmp_path, capsys):
     from gelswell.cli import main
     out = tmp_path / "run"
     rc = main(["run", "--preset", "membrane-2.24MPa", "--hours", "2", "--out", str(out),
-               "--quiet", "--set", "numerics.n_steps=60"])
+               "--quiet", "--set", "numerics.stepping=geometric", "--set", "numerics.n_steps=60"])
     assert rc == 0
     for f in ("history.csv", "profiles.npz", "summary.json", "fields.xdmf", "fields.h5"):
         assert (out / f).exists(), f
@@ -135,7 +137,8 @@ def test_cli_failure_is_one_sentence_and_exit_3(tmp_path, capsys):
     from gelswell.cli import main
     # (G_m = 2.24e14 Pa, used before, is now refused: its equilibrium J is below J0)
     rc = main(["run", "--preset", "membrane-2.24MPa", "--quiet", "--out", str(tmp_path),
-               "--set", "numerics.max_cutbacks=2", "--set", "numerics.n_steps=20",
+               "--set", "numerics.max_cutbacks=2", "--set", "numerics.stepping=geometric",
+               "--set", "numerics.n_steps=20",
                "--set", "numerics.n_elements=20", "--set", "numerics.snes_max_it=2"])
     err = capsys.readouterr().err
     assert rc == 3
@@ -161,7 +164,8 @@ def test_petsc_options_of_one_run_do_not_leak_into_the_next():
     from petsc4py import PETSc
 
     from gelswell.fem.snes import OPTIONS_PREFIX
-    p = preset("free").with_values({"numerics.n_elements": 30, "numerics.n_steps": 30})
+    p = preset("free").with_values({"numerics.n_elements": 30, "numerics.stepping": "geometric",
+                                    "numerics.n_steps": 30})
     tau, spt = end_tau(p, hours=0.5)
     solve(p, tau, seconds_per_tau=spt, xdmf=False,
           petsc_options={"pc_factor_mat_solver_type": "petsc",

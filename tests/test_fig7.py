@@ -64,7 +64,7 @@ def test_fig7_smoke(tmp_path, monkeypatch):
     tiny = {k: dict(v, kinetics=v["kinetics"][-1:] if k != KEY
                     else [1e4, 1e7], dense=v["dense"][::2]) for k, v in full.items()}
     monkeypatch.setattr(fig7, "fig7_ranges", lambda quick=False: tiny)
-    monkeypatch.setattr(fig7, "FIG7_QUICK_VALUES", {"numerics.n_steps": 60})
+    monkeypatch.setattr(fig7, "FIG7_QUICK_VALUES", {"numerics.time_tol": 3e-3})
     monkeypatch.setattr(plotting, "FORMATS", ("png",))   # the formats save() writes
     made = fig7.paper_fig7(tmp_path, quick=True, progress=False, comm=MPI.COMM_SELF)
     rows = {r["key"]: r for r in made["rows"]}

@@ -34,7 +34,8 @@ FD = {"n_points": 24, "n_steps": 50}
 
 
 #: FEM on a lighter mesh than the default (120 cells, 240 steps) for the test's speed.
-FEM_NUMERICS = {"numerics.n_elements": 80, "numerics.n_steps": 160}
+FEM_NUMERICS = {"numerics.n_elements": 80, "numerics.stepping": "geometric",
+                "numerics.n_steps": 160}
 
 
 def paper_curves(noise, seed, cases=PAPER_CASES, solver="fem", options=None):

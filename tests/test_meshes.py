@@ -175,7 +175,10 @@ def test_bad_mesh_input_is_one_sentence_and_exit_2(tmp_path, case):
 # ------------------------------------------------- against the 1-D sphere ----
 #: a preswollen gel: from the paper's near-dry J0 = 1.02 the surface layer creases in 2-D and
 #: 3-D (docs/meshes.md), and only the 1-D solution is the symmetric branch
-PRESWOLLEN = {"free": {"material.J0": 15.0}, "membrane-2.24MPa": {"material.J0": 2.0}}
+#: preswollen gels below the creasing threshold; geometric steps, so that a mesh run and its
+#: 1-D reference take the same steps and differ by the spatial discretisation only
+PRESWOLLEN = {"free": {"material.J0": 15.0, "numerics.stepping": "geometric"},
+              "membrane-2.24MPa": {"material.J0": 2.0, "numerics.stepping": "geometric"}}
 HOURS = np.array([0.5, 1, 2, 5, 10, 15])
 
 
@@ -232,7 +235,7 @@ def test_octant_in_parallel_equals_serial():
     p = preset("membrane-2.24MPa").with_values(
         {**PRESWOLLEN["membrane-2.24MPa"], "geometry.shape": "solid",
          "geometry.mesh": "sphere-octant-coarse",
-         "numerics.n_steps": 40})
+         "numerics.stepping": "geometric", "numerics.n_steps": 40})
     # the parallel run first: its forms are compiled by rank 0 alone (dolfinx's mpi_jit);
     # two serial runs compiling the same 3-D forms at once wait on each other's cache file
     # and one may time out, leaving the other rank alone in the next collective call

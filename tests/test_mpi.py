@@ -13,7 +13,7 @@ from gelswell.model.presets import preset
 @pytest.mark.skipif(MPI.COMM_WORLD.size < 2, reason="needs mpirun -n 2")
 @pytest.mark.parametrize("name", ["free", "membrane-2.24MPa"])
 def test_parallel_equals_serial(name, tmp_path_factory):
-    params = preset(name).with_values({"numerics.n_steps": 80})
+    params = preset(name).with_values({"numerics.stepping": "geometric", "numerics.n_steps": 80})
     world = MPI.COMM_WORLD
     serial = solve(params, 3.0, seconds_per_tau=1.0, comm=MPI.COMM_SELF, xdmf=False)
     out = world.bcast(str(tmp_path_factory.mktemp("par")) if world.rank == 0 else None)

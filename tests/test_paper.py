@@ -1,4 +1,8 @@
-"""``gelswell paper --quick``: figures, tables and the numbers the paper reports."""
+"""``gelswell paper --quick``: figures, tables and the numbers the paper reports.
+
+The module's run uses ``--stepping geometric``, the time grid of version 0.2.0, so that its
+table can be compared with 0.2.0's to round-off; the default (adaptive) steps are compared
+with it in :func:`test_adaptive_steps_give_the_same_table`."""
 from __future__ import annotations
 
 import json
@@ -15,9 +19,43 @@ from gelswell.studies import plotting
 @pytest.fixture(scope="module")
 def paper_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("paper")
-    rc = cli.main(["paper", "--quick", "--quiet", "--out", str(out)])
+    # and MUMPS, 0.2.0's LU (serial 1-D runs use PETSc's own since 0.3.0: round-off apart,
+    # the same numbers; tests/test_regression.py)
+    from petsc4py import PETSc
+    opts = PETSc.Options()
+    opts["gelswell_pc_factor_mat_solver_type"] = "mumps"
+    try:
+        rc = cli.main(["paper", "--quick", "--quiet", "--stepping", "geometric", "--out",
+                       str(out)])
+    finally:
+        opts.delValue("gelswell_pc_factor_mat_solver_type")
     assert rc == 0
     return out
+
+
+#: table rows that are read off the histories' sampling (least-squares fits over the stored
+#: steps, first crossing times): they move with the steps by up to a few 1e-3
+SAMPLED = ("early_exponent:", "tf_", "time_to_equilibrium:")
+
+
+def test_adaptive_steps_give_the_same_table(table, tmp_path):
+    """The default (adaptive) steps against the geometric grid of the module's run: the
+    stretches and stresses within 1e-3, the rows read off the sampling within 2e-2
+    (docs/performance.md: at the default resolution, 2e-4 and 1e-3)."""
+    rc = cli.main(["paper", "--quick", "--quiet", "--no-fig7", "--out", str(tmp_path)])
+    assert rc == 0
+    new = figures.read_table(tmp_path / "paper_table.csv")
+    compared = 0
+    for key, row in new.items():
+        if key not in table:
+            continue
+        x, ref = row["computed"], table[key]["computed"]
+        if not (isinstance(x, float) and isinstance(ref, float)) or ref == 0 or x != x:
+            continue
+        tol = 2e-2 if key.startswith(SAMPLED) else 1e-3
+        assert abs(x / ref - 1) < tol, (key, x, ref)
+        compared += 1
+    assert compared >= 20
 
 
 @pytest.fixture(scope="module")

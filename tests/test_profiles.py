@@ -22,7 +22,10 @@ FD_POINTS = 800
 
 @pytest.fixture(scope="module", params=["free", "membrane-2.24MPa"])
 def pair(request):
-    p = preset(request.param)
+    # the same (geometric) steps for both solvers: near equilibrium the stresses are small
+    # differences, and two solvers on different adaptive steps differ there by their time
+    # errors (percents of the late stress at 20 h), not by their profiles
+    p = preset(request.param).with_values({"numerics.stepping": "geometric"})
     fem = gelswell.simulate(p, solver="fem", hours=20)
     fd = gelswell.simulate(p, solver="fd", hours=20, n_points=FD_POINTS)
     return request.param, fem, fd

@@ -1,6 +1,7 @@
 """Outputs are unchanged against version 0.2.0 (reference files in tests/data/reference-0.2.0).
 
-The references were written by ``gelswell run --preset P --quiet`` (20 h, defaults) and
+The references were written by ``gelswell run --preset P --quiet`` (20 h, the defaults of
+0.2.0, which are today's with ``numerics.stepping = geometric``) and
 ``gelswell paper --quick`` of version 0.2.0 with dolfinx 0.5.2, before the code was
 restructured.  Every number of ``history.csv`` and of ``summary.json`` (except wall times)
 must agree to 1e-12 relative (1e-10 under another dolfinx version, whose round-off differs);
@@ -50,7 +51,17 @@ def assert_close(new: float, old: float, what: str) -> None:
 @pytest.fixture(scope="module", params=PAPER_CASES)
 def run_dir(request, tmp_path_factory):
     out = tmp_path_factory.mktemp(request.param)
-    assert main(["run", "--preset", request.param, "--quiet", "--out", str(out)]) == 0
+    # geometric steps: the time grid of 0.2.0 (adaptive steps are the default since 0.3.0),
+    # and MUMPS, the LU of 0.2.0 (serial 1-D runs use PETSc's own LU since 0.3.0: the same
+    # results but for round-off, up to 2e-11 in surface_osmotic_normalised)
+    from petsc4py import PETSc
+    opts = PETSc.Options()
+    opts["gelswell_pc_factor_mat_solver_type"] = "mumps"
+    try:
+        assert main(["run", "--preset", request.param, "--quiet", "--set",
+                     "numerics.stepping=geometric", "--out", str(out)]) == 0
+    finally:
+        opts.delValue("gelswell_pc_factor_mat_solver_type")
     return request.param, out
 
 

@@ -123,7 +123,7 @@ def test_coated_fibre_swells_less_than_the_bare_one():
 FEM_CASES = [("cylinder", "free", {}), ("slab", "free", {}),
              ("cylinder", "membrane-2.24MPa", {}),
              ("cylinder", "membrane-2.24MPa", {"membrane.law": "thin-shell"})]
-COARSE = {"numerics.n_elements": 40, "numerics.n_steps": 120}
+COARSE = {"numerics.n_elements": 40, "numerics.stepping": "geometric", "numerics.n_steps": 120}
 
 
 @pytest.fixture(scope="module", params=FEM_CASES, ids=lambda c: f"{c[0]}-{c[1]}-{c[2]}")

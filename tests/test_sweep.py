@@ -23,7 +23,7 @@ from gelswell.studies import sweep
 KEY = "membrane.G_m"
 GM = [1e5, 1e6, 3e6, 1e7]
 #: cheap transient runs (the geometric grid to 200 h with 60 steps instead of 240)
-FAST = {"numerics.n_steps": 60}
+FAST = {"numerics.stepping": "geometric", "numerics.n_steps": 60}
 
 
 def membrane(**values):
@@ -106,7 +106,8 @@ def test_killed_sweep_restarts_without_recomputing(tmp_path):
     steps = 120
     cmd = [sys.executable, "-m", "gelswell.cli", "sweep", "--preset", "membrane-2.24MPa",
            "--param", KEY, "--values", ",".join(f"{v:g}" for v in values), "--solver", "fd",
-           "--set", f"numerics.n_steps={steps}", "--out", str(out), "--no-plots", "--quiet"]
+           "--set", "numerics.stepping=geometric", "--set", f"numerics.n_steps={steps}",
+           "--out", str(out), "--no-plots", "--quiet"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
@@ -120,7 +121,8 @@ def test_killed_sweep_restarts_without_recomputing(tmp_path):
     done = finished_cases(out / "cases")
     assert 1 <= len(done) < len(values), "the sweep was not killed in the middle"
     assert not (out / "sweep.csv").exists()
-    base = preset("membrane-2.24MPa").with_values({"numerics.n_steps": steps})
+    base = preset("membrane-2.24MPa").with_values({"numerics.stepping": "geometric",
+                                                   "numerics.n_steps": steps})
     s = sweep.run_sweep(base, KEY, values, solver="fd", out=out, comm=MPI.COMM_SELF,
                         plots=False)
     assert s.ok
@@ -144,7 +146,8 @@ def test_failed_case_is_a_row_and_the_others_finish(tmp_path, capsys):
     # one Newton iteration per step cannot converge: a real SolverFailure in case 1
     rc, stdout, err = run_cli(["sweep", "--preset", "membrane-2.24MPa", "--param",
                                "numerics.snes_max_it", "--values", "30,1,20", "--solver", "fd",
-                               "--set", "numerics.n_steps=60", "--set", "numerics.max_cutbacks=1",
+                               "--set", "numerics.stepping=geometric", "--set",
+                               "numerics.n_steps=60", "--set", "numerics.max_cutbacks=1",
                                "--out", str(out), "--quiet", "--no-plots"], capsys)
     assert rc == 3
     assert "1 of 3 cases failed" in err and "Traceback" not in err

@@ -32,7 +32,8 @@ def make(out_dir: Path = HERE, seed: int = SEED, noise: float = NOISE,
     rng_seeds = np.random.SeedSequence(seed).generate_state(len(PAPER_CASES))
     paths = []
     for case_name, case_seed in zip(PAPER_CASES, rng_seeds):
-        truth = preset(case_name)
+        # the geometric time grid of version 0.2.0, with which the committed files were made
+        truth = preset(case_name).with_values({"numerics.stepping": "geometric"})
         curve = synthetic_curve(truth, TIMES_H * 3600.0, noise=noise, seed=int(case_seed),
                                 solver=solver, name=case_name)
         m = truth.material

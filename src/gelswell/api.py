@@ -103,6 +103,18 @@ def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: 
             f"numerics.first_step = {num.first_step!r} is not allowed: it must be at least "
             f"{MIN_FIRST_STEP:g} of the run (tau_end = {tau_end:.6g}, {hours:.6g} h), or the "
             "geometric time grid overflows.")
+    default = Numerics()
+    if num.stepping == "adaptive" and num.n_steps != default.n_steps:
+        raise ParameterError(
+            f"numerics.n_steps = {num.n_steps!r} sets the geometric time grid, which "
+            "numerics.stepping = 'adaptive' does not use: set numerics.time_tol (now "
+            f"{num.time_tol:g}) instead, or numerics.stepping = 'geometric'.")
+    for key in ("time_tol", "max_step_ratio"):
+        if num.stepping == "geometric" and getattr(num, key) != getattr(default, key):
+            raise ParameterError(
+                f"numerics.{key} = {getattr(num, key)!r} sets the adaptive steps, which "
+                "numerics.stepping = 'geometric' does not use: set numerics.n_steps (now "
+                f"{num.n_steps}) instead, or numerics.stepping = 'adaptive'.")
     if solver == "fd" and num.n_elements != Numerics().n_elements:
         raise ParameterError(
             f"numerics.n_elements = {num.n_elements!r} sets the FEM mesh, which the fd solver "

@@ -162,3 +162,215 @@ def _grid_step(grid, k, tau, th, *, attempt, accept, give_up, stats, max_cutback
         stats["steps"] += 1
         accept(tau)
     return tau, False
+
+
+# ---------------------------------------------------------- adaptive steps ----
+#: step-size controller: safety factor and the limits of the step ratio
+SAFETY, GROW_MAX, SHRINK_MIN = 0.9, 2.0, 0.2
+#: the longest step as a fraction of the time reached, by default (numerics.max_step_ratio:
+#: Newton needs many iterations for steps that move the swelling front across many cells)
+MAX_STEP_RATIO = 0.5
+#: an output time this close beyond a proposed step (as a fraction of it) is taken in one step
+STRETCH = 0.2
+#: Newton failures that a first step may answer by doubling itself (the FEM's MERGE)
+MAX_MERGES = 20
+
+
+def predict(times, states, tau_new):
+    """Lagrange extrapolation of the last ``len(times)`` (1 to 3) states to ``tau_new``."""
+    out = np.zeros_like(states[-1])
+    for i, (ti, xi) in enumerate(zip(times, states)):
+        w = 1.0
+        for j, tj in enumerate(times):
+            if j != i:
+                w *= (tau_new - tj) / (ti - tj)
+        out += w * xi
+    return out
+
+
+def error_factor(times, dt: float, order: int) -> float:
+    """The local error of a theta-step as a multiple of (solution - predictor).
+
+    ``order`` 1: backward Euler with the linear predictor through the last two states
+    (error h^2/2 x''; predictor misses x''/2 h (h + h1)); ``order`` 2: Crank-Nicolson with
+    the quadratic predictor through the last three (error h^3/12 x'''; predictor misses
+    x'''/6 h (h + h1)(h + h1 + h2)).  Step sizes h1, h2 the previous ones.
+    """
+    h = dt
+    if order == 1:
+        h1 = times[-1] - times[-2]
+        return h / (2 * h + h1)
+    h1, h2 = times[-1] - times[-2], times[-2] - times[-3]
+    return h * h / (2 * (h + h1) * (h + h1 + h2) + h * h)
+
+
+class AdaptiveStepper:
+    """What :func:`march_adaptive` needs of a solver (FEM and FD implement it).
+
+    * ``state()``: a copy of the current state vector (this process's part);
+    * ``solve_step(tau, dt, th, guess)``: solve the step from ``tau`` (``guess`` an initial
+      iterate or None); None on success (the new state held as the trial), :data:`MERGE`,
+      or raises :class:`StepRejected`;
+    * ``trial()``: the trial state; ``commit(tau, dt, th)``: make it the current state;
+    * ``error_norm(est, x_new, x_old)``: the largest ``|est|`` relative to each field's
+      size (the same on every process).
+    """
+
+
+def march_adaptive(tau_end: float, *, first_step: float, tol: float, theta: float,
+                   n_startup: int, max_cutbacks: int, stepper, accept, give_up, stats: dict,
+                   outputs: np.ndarray, snapshot, bar=None, checkpoint=None,
+                   start: dict | None = None, max_step_ratio: float = MAX_STEP_RATIO) -> float:
+    """Error-controlled steps from 0 to ``tau_end``, landing exactly on every output time.
+
+    The first ``max(n_startup, 2)`` steps are backward Euler; the first two have the size
+    ``first_step`` (the state at tau = 0 is no solution of the scheme: the jump at 0+), the
+    later start-up steps are controlled by the linear-predictor estimate of backward Euler's
+    error.  Then theta-steps (Crank-Nicolson), controlled by the quadratic-predictor
+    estimate (:func:`error_factor`); the predictor is also Newton's initial guess.  The
+    estimate, relative to each field's size (``stepper.error_norm``), is held below ``tol``
+    per unit of log-time (``tol h / (tau + h)`` per step), so that the error follows ``tol``
+    proportionally.  A step over the limit is retried with the step the controller proposes;
+    a step whose Newton iteration fails is halved, up to ``max_cutbacks`` times in a row, and
+    then the run stops (``give_up``).  Steps grow at most :data:`GROW_MAX`-fold and to at
+    most ``max_step_ratio`` of the time reached.  ``snapshot`` at 0, at every output time
+    and at the end; ``checkpoint(position)`` after every snapshot after 0, and
+    ``start=position`` continues from such a position (the same steps after).
+
+    ``stats`` counts ``steps``, ``rejected`` (all failed attempts), ``rejected_error`` (of
+    them, by the error estimate) and ``cutbacks`` (Newton failures halved).
+    """
+    loop = _Adaptive(tau_end, first_step, tol, theta, max(n_startup, 2), max_cutbacks,
+                     stepper, give_up, stats, outputs, start)
+    loop.max_step_ratio = max_step_ratio
+    if start is None:
+        snapshot(0.0)
+    while loop.tau < tau_end * (1 - 1e-14):
+        landing = loop.attempt()
+        if landing is None:
+            continue
+        accept(loop.tau)
+        if bar is not None:
+            bar.update(1)
+        if landing:
+            loop.next_stop += 1
+            snapshot(loop.tau)
+            if checkpoint is not None and loop.next_stop < len(loop.stops):
+                checkpoint(loop.position())
+    return loop.tau
+
+
+class _Adaptive:
+    """The state of :func:`march_adaptive`: time, proposed step, predictor history."""
+
+    def __init__(self, tau_end, first_step, tol, theta, n_be, max_cutbacks, stepper, give_up,
+                 stats, outputs, start):
+        self.tol, self.theta, self.n_be, self.max_cutbacks = tol, theta, n_be, max_cutbacks
+        self.stepper, self.give_up, self.stats = stepper, give_up, stats
+        self.first_step = float(first_step)
+        stats.setdefault("rejected_error", 0)
+        outputs = np.asarray(outputs, dtype=float)
+        self.stops = np.unique(np.concatenate([outputs[(outputs > 0) & (outputs < tau_end)],
+                                               [tau_end]]))
+        if start is None:
+            self.tau, self.dt, self.done, self.next_stop = 0.0, self.first_step, 0, 0
+            self.times, self.states = [], []
+        else:
+            self.tau, self.dt = float(start["tau"]), float(start["dt"])
+            self.done, self.next_stop = int(start["steps_done"]), int(start["next_stop"])
+            self.times = [float(t) for t in start["times"]]
+            self.states = [np.array(x) for x in start["states"]]
+        self.failures = self.merges = 0
+
+    def position(self) -> dict:
+        return {"tau": self.tau, "dt": self.dt, "steps_done": self.done,
+                "next_stop": self.next_stop, "times": list(self.times),
+                "states": [x.copy() for x in self.states]}
+
+    def _step(self):
+        """(step, landing on the next stop) of the next attempt."""
+        target = float(self.stops[self.next_stop])
+        step = self.dt if self.done >= 2 else self.first_step
+        # an output time just beyond the step is reached in one (slightly longer) step, but
+        # never by a step longer than the one a rejection asked for
+        stretch = STRETCH if self.failures == 0 else 0.0
+        if self.tau + step * (1 + stretch) >= target:
+            return target - self.tau, True
+        return step, False
+
+    def attempt(self):
+        """Try one step; True/False (accepted, landing on an output time or not), None if
+        it is to be tried again."""
+        from gelswell.errors import SolverFailure
+        step, landing = self._step()
+        th = 1.0 if self.done < self.n_be else self.theta
+        order = 1 if th == 1.0 else 2
+        need = order + 1
+        guess = (predict(self.times[-need:], self.states[-need:], self.tau + step)
+                 if len(self.times) >= need and self.done >= 2 else None)
+        try:
+            outcome = self.stepper.solve_step(self.tau, step, th, guess)
+        except StepRejected as exc:
+            self._newton_failed(step, str(exc))
+            return None
+        if outcome is MERGE:
+            self.stats["rejected"] += 1
+            self.merges += 1
+            if self.merges > MAX_MERGES:
+                raise SolverFailure(self.give_up(self.tau, step, "no solution of the first "
+                                                 "step"))
+            self.first_step = min(2 * self.first_step, float(self.stops[self.next_stop])
+                                  - self.tau)
+            return None
+        x_new = self.stepper.trial()
+        err = None
+        if guess is not None:
+            est = error_factor(self.times[-need:], step, order) * (x_new - guess)
+            # error per unit of log-time: the step's share h / (tau + h) of the run's
+            # logarithmic progress (the global error then follows tol proportionally)
+            err = self.stepper.error_norm(est, x_new, self.states[-1]) / (
+                self.tol * step / (self.tau + step))
+            if err > 1.0:
+                self._too_large(step, err, order)
+                return None
+        self._accept(step, th, landing, x_new, err, order)
+        return landing
+
+    def _newton_failed(self, step, reason):
+        from gelswell.errors import SolverFailure
+        self.stats["rejected"] += 1
+        self.failures += 1
+        if self.failures > self.max_cutbacks:
+            raise SolverFailure(self.give_up(self.tau, step, reason)) from None
+        self.stats["cutbacks"] += 1
+        if self.done < 2:
+            self.first_step = step / 2
+        else:
+            self.dt = step / 2
+
+    def _too_large(self, step, err, order):
+        from gelswell.errors import SolverFailure
+        self.stats["rejected"] += 1
+        self.stats["rejected_error"] += 1
+        self.failures += 1
+        if self.failures > self.max_cutbacks + 8:
+            raise SolverFailure(self.give_up(
+                self.tau, step, f"the error estimate stays {err:.3g} times numerics.time_tol"))
+        self.dt = step * max(SHRINK_MIN, SAFETY * err ** (-1.0 / order))
+
+    def _accept(self, step, th, landing, x_new, err, order):
+        self.failures = 0
+        self.stepper.commit(self.tau, step, th)
+        self.tau = float(self.stops[self.next_stop]) if landing else self.tau + step
+        self.done += 1
+        self.stats["steps"] += 1
+        self.times.append(self.tau)
+        self.states.append(x_new)
+        del self.times[:-3], self.states[:-3]
+        if err is not None:
+            factor = SAFETY * err ** (-1.0 / order) if err > 0 else GROW_MAX
+            grown = step * min(GROW_MAX, max(SHRINK_MIN, factor))
+            self.dt = min(grown if not landing else max(self.dt, grown),
+                          self.max_step_ratio * self.tau)
+        elif self.done >= 2:
+            self.dt = step

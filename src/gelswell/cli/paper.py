@@ -17,7 +17,7 @@ def cmd_paper(args) -> int:
     t0 = time.perf_counter()
     try:
         made = make_paper(out, quick=args.quick, progress=not args.quiet,
-                          fig7=not args.no_fig7, jobs=args.jobs)
+                          fig7=not args.no_fig7, jobs=args.jobs, stepping=args.stepping)
     except SolverFailure as exc:
         if is_root():
             sys.stderr.write(f"gelswell paper: {exc}\n")
@@ -40,7 +40,11 @@ def add(subparsers) -> None:
     q.add_argument("--out", default=str(Path("results") / "paper"), metavar="DIR",
                    help="output folder (default results/paper)")
     q.add_argument("--quick", action="store_true",
-                   help="reduced resolution (n_elements=120, n_steps=120): well under a minute")
+                   help="reduced resolution (n_elements=120, time_tol=1e-3; with --stepping "
+                   "geometric n_steps=120)")
+    q.add_argument("--stepping", choices=("adaptive", "geometric"), default=None,
+                   help="time steps of every run (default: adaptive, numerics.stepping); "
+                   "geometric gives the results of version 0.2.0")
     q.add_argument("--quiet", action="store_true", help="no progress output")
     q.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="processes for the Fig. 7 cases (default 1)")

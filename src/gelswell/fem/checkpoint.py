@@ -25,6 +25,8 @@ FORMAT = 1
 def save(run, position: dict) -> Path:
     """Write the checkpoint of the FemRun ``run`` at the loop position ``position``."""
     rec = run.run
+    position = dict(position)
+    states = position.pop("states", [])      # the adaptive loop's predictor history
     meta = {
         "format": FORMAT, "parameters": run.params.to_dict(), "tau_end": float(run.grid[-1]),
         "seconds_per_tau": run.seconds_per_tau, "position": position, "stats": run.stats,
@@ -34,6 +36,7 @@ def save(run, position: dict) -> Path:
     }
     arrays = {"w_n": run.prob.w_n.x.array, "profile_tau": run.profile_tau,
               "prof_tau": np.array(rec.prof_tau)}
+    arrays.update({f"state_{i}": x for i, x in enumerate(states)})
     arrays.update({f"hist_{k}": np.array(v, dtype=float) for k, v in rec.hist.items()})
     for name in (rec.prof_data[0] if rec.prof_data else {}):
         arrays[f"prof_{name}"] = np.array([d[name] for d in rec.prof_data])
@@ -82,4 +85,8 @@ def restore(run, data: dict) -> dict:
     rec.prof_tau = [float(x) for x in data["prof_tau"]]
     names = [k[len("prof_"):] for k in data if k.startswith("prof_") and k != "prof_tau"]
     rec.prof_data = [{n: data[f"prof_{n}"][i] for n in names} for i in range(len(rec.prof_tau))]
-    return meta["position"]
+    position = dict(meta["position"])
+    n = sum(1 for k in data if k.startswith("state_"))
+    if n:
+        position["states"] = [data[f"state_{i}"] for i in range(n)]
+    return position

@@ -48,7 +48,10 @@ class SNESProblem:
         with b.localForm() as b_local:
             b_local.set(0.0)
         compat.assemble_vector(b, self.L)
-        compat.apply_lifting(b, [self.a], [self.bcs], [x], -1.0)
+        # No lifting: it adds A_bc (g - x), and every solve starts from an x that satisfies
+        # the boundary values (snes_solve sets them), which the Newton updates keep (their
+        # boundary rows are x - g = 0).  Lifting would assemble the Jacobian's boundary
+        # columns at every residual: a third of a 3-D residual's cost.
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         compat.set_bc(b, self.bcs, x, -1.0)
 
@@ -104,12 +107,14 @@ class DomainGuard:
 
 def set_default_options(prefix: str, defaults: dict, overrides: dict | None):
     """Put ``defaults`` into PETSc's options database unless already set, then ``overrides``;
-    returns a function that takes the overrides out again (restoring what was there), so that
-    the options of one run do not leak into the next run of the same process."""
+    returns a function that takes both out again (restoring what was there), so that the
+    options of one run do not leak into the next run of the same process."""
     opts = PETSc.Options()
+    added = []
     for k, v in defaults.items():
         if not opts.hasName(prefix + k):
             opts[prefix + k] = v
+            added.append(k)
     before = {}
     for k, v in (overrides or {}).items():
         before[k] = opts.getString(prefix + k) if opts.hasName(prefix + k) else None
@@ -120,7 +125,11 @@ def set_default_options(prefix: str, defaults: dict, overrides: dict | None):
             opts.delValue(prefix + k)
             if old is not None:
                 opts[prefix + k] = old
+        for k in added:
+            if k not in before:
+                opts.delValue(prefix + k)
         before.clear()
+        added.clear()
     return restore
 
 
@@ -131,18 +140,29 @@ LATE_OPTIONS = ("mat_", "sub_", "pc_hypre_", "pc_gamg_", "mg_", "pc_fieldsplit_"
                 "fieldsplit_")
 #: the direct preconditioners: the default factorisation package (MUMPS) applies to them only
 DIRECT = ("lu", "cholesky")
+#: serial 1-D runs: PETSc's own LU in the natural (banded) order of the dofs, about twice as
+#: fast as MUMPS on these few hundred unknowns (docs/performance.md); MUMPS pivots, PETSc's
+#: LU does not, and with its default nested-dissection order it meets zero pivots
+SERIAL_1D_OPTIONS = {"pc_factor_mat_solver_type": "petsc", "pc_factor_mat_ordering_type": "natural"}
 
 
-def _defaults(overrides: dict | None) -> dict:
+def _defaults(overrides: dict | None, serial_1d: bool = False) -> dict:
     """The default options, without the factorisation package when the user chose a
-    preconditioner other than a direct one (it would be an unused option)."""
+    preconditioner other than a direct one (it would be an unused option); for a serial
+    1-D run, PETSc's own LU unless the user chose the factorisation package."""
     out = dict(DEFAULT_PETSC_OPTIONS)
+    opts = PETSc.Options()
+    chosen = "pc_factor_mat_solver_type" in (overrides or {}) or opts.hasName(
+        OPTIONS_PREFIX + "pc_factor_mat_solver_type")
+    if serial_1d and not chosen:
+        out.update(SERIAL_1D_OPTIONS)
     opts = PETSc.Options()
     pc = (overrides or {}).get("pc_type") or (opts.getString(OPTIONS_PREFIX + "pc_type")
                                               if opts.hasName(OPTIONS_PREFIX + "pc_type")
                                               else "lu")
     if str(pc) not in DIRECT:
         out.pop("pc_factor_mat_solver_type")
+        out.pop("pc_factor_mat_ordering_type", None)
     return out
 
 
@@ -161,14 +181,27 @@ def petsc_error_sentence(exc) -> str:
             f"unknown type or value) among: {given_options() or '(none)'}.")
 
 
-def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None):
-    """(snes, callbacks, guard) for the mixed problem ``prob`` with its Dirichlet ``bcs``."""
+def snes_parts(prob, bcs, comm, numerics):
+    """The compiled parts of the SNES of ``prob`` that outlive one run (fem/reuse.py):
+    (callbacks, residual vector, Jacobian matrix, domain guard)."""
     problem = SNESProblem(prob.residual, prob.jacobian, prob.w, bcs)
     b = compat.create_vector(problem.L)
     A = compat.create_matrix(problem.a)
+    guard = DomainGuard(prob, 1.0 + GUARD_FRACTION * (prob.J0 - 1.0), comm,
+                        numerics.quadrature_degree)
+    return problem, b, A, guard
+
+
+def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=None):
+    """(snes, callbacks, guard) for the mixed problem ``prob`` with its Dirichlet ``bcs``
+    (``parts``: those of :func:`snes_parts`, made here if not given)."""
+    problem, b, A, guard = parts or snes_parts(prob, bcs, comm, numerics)
+    guard.halvings = 0
     snes = PETSc.SNES().create(comm)
     snes.setOptionsPrefix(OPTIONS_PREFIX)
-    restore = set_default_options(OPTIONS_PREFIX, _defaults(petsc_options), petsc_options)
+    serial_1d = comm.size == 1 and not prob.geom.on_mesh
+    restore = set_default_options(OPTIONS_PREFIX, _defaults(petsc_options, serial_1d),
+                                  petsc_options)
     snes.setFunction(problem.F, b)
     snes.setJacobian(problem.J, A)
     # stol = 0: a step shortened by the domain guard must not count as convergence
@@ -190,8 +223,6 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None):
             + ", ".join(f"-{OPTIONS_PREFIX}{k}" for k in left)
             + (" are" if len(left) > 1 else " is") + " not used by the solver (check the "
             "spelling; -help lists the options).")
-    J0 = prob.J0
-    guard = DomainGuard(prob, 1.0 + GUARD_FRACTION * (J0 - 1.0), comm, numerics.quadrature_degree)
     snes.setLineSearchPreCheck(guard)
     return snes, problem, guard
 

@@ -18,7 +18,7 @@ from petsc4py import PETSc
 
 from gelswell import signals
 from gelswell.errors import OutputError, ParameterError, RunInterrupted, SolverFailure
-from gelswell.fem import checkpoint, compat, petsc_options
+from gelswell.fem import checkpoint, compat, petsc_options, reuse
 from gelswell.fem.post import Post
 from gelswell.fem.post_mesh import MeshPost
 from gelswell.fem.problem import initial_state, setup
@@ -27,6 +27,7 @@ from gelswell.fem.snes import (
     continuation_solve,
     create_snes,
     petsc_error_sentence,
+    snes_parts,
 )
 from gelswell.geometry.radial import CREASE_SWELLING_RATIO
 from gelswell.model import equilibrium
@@ -36,10 +37,14 @@ from gelswell.stepping import (
     MERGE,
     StepRejected,
     march,
+    march_adaptive,
     output_times,
     ringing_amplitude,
     time_grid,
 )
+
+#: the fields whose error estimate controls the adaptive steps (0: the displacement)
+CONTROLLED = (0,)
 
 __all__ = ["OPTIONS_PREFIX", "FemRun", "solve", "resume"]
 
@@ -57,23 +62,36 @@ class FemRun:
         self.params, self.num = params, params.numerics
         self.seconds_per_tau = seconds_per_tau
         self.out_dir = Path(out_dir) if out_dir is not None else None
-        self.prob = setup(comm, params)
+        built = reuse.get(params, comm)    # the forms of an earlier run of this process
+        if built is None:
+            prob = setup(comm, params)
+            built = reuse.Built(comm, prob, snes_parts(prob, prob.bcs, comm, self.num),
+                                (MeshPost if prob.geom.on_mesh else Post)(prob, params, comm))
+            reuse.keep(params, comm, built)
+        self.built, self.prob, self.post = built, built.prob, built.post
         # the jump to 0 is made by continuation (or the ramp of numerics.bath_ramp)
         self.mu0 = self.mu_start = initial_state(self.prob, params)
         self.snes, self.callbacks, self.guard = create_snes(self.prob, self.prob.bcs, comm,
-                                                            self.num, petsc_options)
+                                                            self.num, petsc_options,
+                                                            parts=built.parts)
         self.x = compat.petsc_vec(self.prob.w)
         self.on_mesh = self.prob.geom.on_mesh
-        self.post = (MeshPost if self.on_mesh else Post)(self.prob, params, comm)
         eq = equilibrium.solve(params)
         self.swelling = eq.J / params.material.J0     # J_inf / J0 (the creasing hint)
+        # the size of the displacement field over the run (error_norm): the final one
+        self.u_size = abs(eq.stretch - 1.0)
         self.run = RunRecorder(params, "fem", seconds_per_tau, eq.stretch, self.prob.geom)
-        self.grid = time_grid(tau_end, self.num.n_steps, self.num.first_step)
+        self.adaptive = self.num.stepping == "adaptive"
+        self.tau_end = float(tau_end)
+        self.grid = (np.array([0.0, self.num.first_step, tau_end]) if self.adaptive
+                     else time_grid(tau_end, self.num.n_steps, self.num.first_step))
         if profile_tau is None:
             profile_tau = output_times(self.grid, self.num.n_profiles)
         self.profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
         self.flux_consistent = 0.0
         self.flux_pointwise = 0.0
+        self._fields = None          # owned dofs of each field (error_norm)
+        self._target = 0.0
         self.stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0}
         self.damped_from = None   # tau from which ringing is damped by backward Euler
         self.late_warnings: list[str] = []
@@ -180,28 +198,115 @@ class FemRun:
                 "radius geometry.a: exact for a sphere's mesh; a gel of another shape in a "
                 "membrane has no homogeneous final state.")
 
-    # ---- the callbacks of stepping.march ----
+    # ---- the callbacks of stepping.march and march_adaptive ----
     def attempt(self, k, tau, dt, th):
+        """One step of the geometric grid (solve and commit)."""
+        if self.solve_step(tau, dt, th, None, may_merge=k < len(self.grid) // 4) is MERGE:
+            return MERGE
+        self.commit(tau, dt, th)
+        return None
+
+    def solve_step(self, tau, dt, th, guess, may_merge=None):
+        """Solve the step from ``tau`` to ``tau + dt`` into ``w`` (``w_n`` unchanged), from
+        the initial iterate ``guess`` (the adaptive loop's predictor) if it is usable, else
+        from ``w_n``.  None, MERGE, or raises StepRejected."""
         prob = self.prob
         prob.dt.value = dt
         prob.theta.value = 1.0 if self.damped_from is not None else th
-        prob.w.x.array[:] = prob.w_n.x.array
         target = self.bath_value(tau + dt)
-        ok, reason, its = continuation_solve(self.snes, self.x, prob.w, prob.bcs, prob.mu_b,
-                                             self.mu_start, self.comm, target=target)
-        if not ok and self.mu_start != 0.0 and k < len(self.grid) // 4:
+        starts = [prob.w_n.x.array]
+        if guess is not None and self._usable(guess):
+            starts.insert(0, guess)
+        for x0 in starts:
+            prob.w.x.array[:] = x0
+            ok, reason, its = continuation_solve(self.snes, self.x, prob.w, prob.bcs,
+                                                 prob.mu_b, self.mu_start, self.comm,
+                                                 target=target)
+            if ok:
+                self.stats["newton_iterations"] += its
+                break
+            self.stats["newton_iterations_failed"] = (
+                self.stats.get("newton_iterations_failed", 0) + its)
+        if may_merge is None:
+            may_merge = self.stats["steps"] == 0
+        if not ok and self.mu_start != 0.0 and may_merge:
             # The jump at t = 0+: on a mesh whose surface cell is much thicker than the
             # swollen layer of a tiny first step, the discrete step may have no solution
             # with J > 1; a larger first step (up to the next grid time) does.
             return MERGE
         if not ok:
             raise StepRejected(reason)
-        self.stats["newton_iterations"] += its
+        self._target = target
+        return None
+
+    def _usable(self, guess) -> bool:
+        """The predictor as Newton's initial iterate: only where J stays above the guard's
+        floor (an extrapolation may leave the physical states)."""
+        self.guard.trial.x.array[:] = guess
+        return self.guard.min_J() > self.guard.J_floor
+
+    def commit(self, tau, dt, th) -> None:
+        """The solved step becomes the current state (flux integrals, w_n)."""
+        prob = self.prob
         self.flux_consistent += self.post.step_inflow()
         self.flux_pointwise += self.post.pointwise_inflow(dt, th)
-        self.mu_start = target
+        self.mu_start = self._target
         prob.w_n.x.array[:] = prob.w.x.array
-        return None
+
+    def state(self) -> np.ndarray:
+        return self.prob.w_n.x.array.copy()
+
+    def trial(self) -> np.ndarray:
+        return self.prob.w.x.array.copy()
+
+    def error_norm(self, est, x_new, x_old) -> float:
+        """max over the fields (u, mu and, on a mesh, p) of the volume-weighted RMS of
+        ``est`` (weights: the diagonal of the mass matrix) relative to the field's size, over
+        the owned dofs of all processes (stepping.march_adaptive).  A field's size: its
+        largest value in the two states, for u at least the final displacement."""
+        if self._fields is None:
+            if self.built.weights is None:
+                self.built.weights = self._field_weights()
+            self._fields = self.built.weights
+        local = np.zeros(3 * len(self._fields))
+        for i, (d, w) in enumerate(self._fields):
+            if d.size:
+                local[3 * i] = np.sum(w * est[d] ** 2)
+                local[3 * i + 1] = np.sum(w)
+                local[3 * i + 2] = max(np.max(np.abs(x_new[d])), np.max(np.abs(x_old[d])))
+        if self.comm.size > 1:
+            sums, maxs = np.empty_like(local), np.empty_like(local)
+            self.comm.Allreduce(local, sums, op=MPI.SUM)
+            self.comm.Allreduce(local, maxs, op=MPI.MAX)
+            local = np.where(np.arange(local.size) % 3 == 2, maxs, sums)
+        out = 0.0
+        for i in CONTROLLED:
+            e2, wsum, scale = local[3 * i: 3 * i + 3]
+            if i == 0:
+                scale = max(scale, self.u_size)
+            if wsum > 0 and scale > 0:
+                out = max(out, float(np.sqrt(e2 / wsum)) / scale)
+        return out
+
+    def _field_weights(self):
+        """(owned dofs, mass-matrix diagonal there) of each field."""
+        import ufl
+        prob = self.prob
+        W = prob.W
+        owned = W.dofmap.index_map.size_local * W.dofmap.index_map_bs
+        form = ufl.inner(ufl.TrialFunction(W), ufl.TestFunction(W)) * prob.geom.weight() \
+            * prob.dx
+        M = compat.create_matrix(compat.form(form))
+        compat.assemble_matrix(M, compat.form(form), [])
+        M.assemble()
+        diag = M.getDiagonal().array.copy()
+        M.destroy()
+        fields = []
+        for i in range(W.num_sub_spaces):
+            dofs = np.asarray(W.sub(i).collapse()[1], dtype=np.int64)
+            dofs = dofs[dofs < owned]
+            fields.append((dofs, np.abs(diag[dofs])))
+        return fields
 
     def bath_value(self, tau: float) -> float:
         """mu on the bath at ``tau``: 0, or on the linear ramp of numerics.bath_ramp."""
@@ -210,6 +315,8 @@ class FemRun:
 
     def accept(self, tau) -> None:
         self.record(tau)
+        if self.adaptive:       # the error control keeps Crank-Nicolson's steps short enough
+            return
         if self.damped_from is None and ringing_amplitude(self.run.hist["stretch"]) is not None:
             # Crank-Nicolson is not L-stable: on steps much longer than the local relaxation
             # time it alternates about the solution; backward Euler damps that at once.
@@ -225,7 +332,9 @@ class FemRun:
                 f"(t = {tau * self.seconds_per_tau / 3600:.6g} h) after "
                 f"{self.num.max_cutbacks} step halvings (last step {dt:.3g}, reason "
                 f"{reason}); the result up to that time is kept{where}. Try a smaller "
-                "numerics.first_step, more numerics.n_steps or a finer mesh "
+                "numerics.first_step, "
+                + ("a smaller numerics.time_tol" if self.adaptive else "more numerics.n_steps")
+                + " or a finer mesh "
                 + ("at the bath (geometry.mesh), or numerics.bath_ramp (docs/meshes.md)."
                    if self.on_mesh else "(numerics.n_elements).") + self._crease_hint())
 
@@ -240,6 +349,15 @@ class FemRun:
     # ---- the run ----
     def _march(self, bar, start) -> None:
         num = self.num
+        if self.adaptive:
+            march_adaptive(self.tau_end, first_step=num.first_step, tol=num.time_tol,
+                           theta=num.theta, n_startup=num.n_startup,
+                           max_cutbacks=num.max_cutbacks, stepper=self, accept=self.accept,
+                           give_up=self.give_up, stats=self.stats, outputs=self.profile_tau,
+                           snapshot=self.snapshot, bar=bar, checkpoint=self.checkpoint,
+                           start=start, max_step_ratio=num.max_step_ratio)
+            self.stats.setdefault("first_step", self.run.hist["tau"][1])
+            return
         march(self.grid, theta=num.theta, n_startup=num.n_startup,
               max_cutbacks=num.max_cutbacks, attempt=self.attempt, accept=self.accept,
               give_up=self.give_up, stats=self.stats, outputs=self.profile_tau,
@@ -255,8 +373,8 @@ class FemRun:
         if not (progress and self.root):
             return None
         from tqdm import tqdm
-        return tqdm(total=len(self.grid) - 1, desc=f"fem {self.params.name}", unit="step",
-                    leave=False)
+        return tqdm(total=None if self.adaptive else len(self.grid) - 1,
+                    desc=f"fem {self.params.name}", unit="step", leave=False)
 
     def _save(self, res) -> None:
         if self.root and self.out_dir is not None:

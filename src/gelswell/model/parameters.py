@@ -28,6 +28,7 @@ MESH_SHAPES = ("axisymmetric", "solid")
 SHAPES = RADIAL_SHAPES + MESH_SHAPES
 AXIAL = ("held",)
 TIME_SCALES = ("paper", "physical")
+STEPPINGS = ("adaptive", "geometric")
 
 
 def _positive(key: str, value: float) -> None:
@@ -157,6 +158,11 @@ class Numerics:
     n_steps: int = 240           # time steps to the end time (cut-backs add more)
     first_step: float = 1e-8     # first time step, in tau units
     n_startup: int = 4           # backward-Euler steps at the start (Rannacher start-up)
+    stepping: str = "adaptive"   # "adaptive": error-controlled steps (time_tol); "geometric":
+    #                              n_steps growing steps from first_step (docs/model.md s. 8)
+    time_tol: float = 3e-4       # adaptive: local error per unit log-time, relative to the
+    #                              displacement (FEM) or J (fd); about 1e-4 in the stretch
+    max_step_ratio: float = 0.5  # adaptive: the longest step as a fraction of the time reached
     n_profiles: int = 12         # radial profiles stored at log-spaced times
     max_cutbacks: int = 8        # step halvings allowed for one step before the run stops
     log_floor: float = 1e-4      # FEM: ln(J - 1) continued below this value in Newton iterates
@@ -188,6 +194,20 @@ class Numerics:
             raise ParameterError(
                 f"numerics.theta = {self.theta!r} is not allowed: it must lie in [0.5, 1] "
                 "(0.5 Crank-Nicolson, 1 backward Euler).")
+        if self.stepping not in STEPPINGS:
+            raise ParameterError(
+                f"numerics.stepping = {self.stepping!r} is not allowed: choose 'adaptive' or "
+                "'geometric'.")
+        _finite("numerics.time_tol", self.time_tol)
+        if not 0.0 < self.time_tol < 1.0:
+            raise ParameterError(
+                f"numerics.time_tol = {self.time_tol!r} is not allowed: it must lie between 0 "
+                "and 1 (a relative error per step; about 1e-4 gives 1e-4 in the stretch).")
+        _finite("numerics.max_step_ratio", self.max_step_ratio)
+        if not 0.0 < self.max_step_ratio <= 10.0:
+            raise ParameterError(
+                f"numerics.max_step_ratio = {self.max_step_ratio!r} is not allowed: it must lie "
+                "in (0, 10] (the longest adaptive step as a fraction of the time reached).")
         if self.time_scale not in TIME_SCALES:
             raise ParameterError(
                 f"numerics.time_scale = {self.time_scale!r} is not allowed: choose 'paper' or "

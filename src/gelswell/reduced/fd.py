@@ -89,7 +89,7 @@ from gelswell.model import equilibrium
 from gelswell.model.parameters import Parameters
 from gelswell.reduced.fd_shapes import RADIAL_BANDS, fv_shape, radial_faces
 from gelswell.results import PROFILE_FIELDS, RunRecorder, SwellingResult
-from gelswell.stepping import StepRejected, march, output_times, time_grid_c
+from gelswell.stepping import StepRejected, march, march_adaptive, output_times, time_grid_c
 from gelswell.stepping import growth_rate as _growth_rate
 
 #: Bandwidths of the sphere's and the cylinder's Jacobian (lower, upper); the slab's are
@@ -315,12 +315,14 @@ class FdRun:
         self.wall0 = _time.perf_counter()
         self.prob = ReducedProblem(params, opts["n_points"], opts["grading"])
         self.J0 = params.material.J0
-        self.run = RunRecorder(params, "fd", seconds_per_tau, equilibrium.solve(params).stretch,
-                               self.prob.shape)
+        eq = equilibrium.solve(params)
+        self.run = RunRecorder(params, "fd", seconds_per_tau, eq.stretch, self.prob.shape)
+        self.J_size = eq.J           # the size of the J-like unknowns over the run
         self.x = self.prob.initial_state()
         self.F = self.prob.fluxes(self.x)   # zero: uniform stress-free state
         self.x_prev = self.dt_prev = None
         self.flux_integral = 0.0
+        self._weights = None                # volume of each unknown (error_norm)
         self.rejections: list = []          # (tau, dt, reason) of the first 20 failed attempts
         self.stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0,
                       "n_points": self.prob.N, "grading": opts["grading"],
@@ -338,12 +340,14 @@ class FdRun:
         return self.run.result(self.prob.rho, complete, message, dict(
             self.stats, wall_s=_time.perf_counter() - self.wall0, rejections=self.rejections))
 
-    def _newton(self, dt, th):
+    def _newton(self, dt, th, guess=None):
         prob, x, o = self.prob, self.x, self.opts
         J_old = prob.split(x)[0].copy()
         guesses = [x]
         if o["predictor"] and self.x_prev is not None:
             guesses.insert(0, _extrapolate(self.x_prev, x, dt / self.dt_prev, prob.shift))
+        if guess is not None and np.all(guess - prob.shift > 0):
+            guesses.insert(0, guess)      # the adaptive loop's predictor
         for i, guess in enumerate(guesses):
             try:
                 return newton(prob, guess.copy(), J_old, self.F, dt, th, atol=o["newton_atol"],
@@ -353,12 +357,46 @@ class FdRun:
                     raise
 
     def attempt(self, k, tau, dt, th):
+        """One step of the geometric grid (solve and commit)."""
+        self.solve_step(tau, dt, th, None)
+        self.commit(tau, dt, th)
+
+    def solve_step(self, tau, dt, th, guess):
+        """Solve the step from ``tau`` into the trial state (stepping.march_adaptive)."""
         try:
-            x_new, its = self._newton(dt, th)
+            self._trial, its = self._newton(dt, th, guess)
         except _NewtonFailure as exc:
             if len(self.rejections) < 20:
                 self.rejections.append((tau, dt, str(exc)))
             raise StepRejected(str(exc)) from None
+        self.stats["newton_iterations"] += its
+
+    def trial(self):
+        return self._trial.copy()
+
+    def state(self):
+        return self.x.copy()
+
+    def error_norm(self, est, x_new, x_old) -> float:
+        """max over J and the closure unknowns L of the volume-weighted RMS of ``est``
+        relative to the field's size: its largest value in the two states, at least the
+        final J (stepping.march_adaptive)."""
+        if self._weights is None:
+            kind = self.prob.kind
+            w = np.repeat(kind.grid.w, kind.stride)
+            self._weights = np.append(w, w[-1])
+        out = 0.0
+        for sel in (self.prob.shift > 0, self.prob.shift == 0):
+            if np.any(sel):
+                w = self._weights[sel]
+                rms = math.sqrt(float(np.sum(w * est[sel] ** 2) / np.sum(w)))
+                scale = max(np.max(np.abs(x_new[sel])), np.max(np.abs(x_old[sel])),
+                            self.J_size)
+                out = max(out, rms / scale)
+        return out
+
+    def commit(self, tau, dt, th):
+        x_new = self._trial
         F_new = self.prob.fluxes(x_new)
         # theta-weighted surface inflow: the same weights as the cell balances, so the
         # discrete water balance is exact
@@ -367,7 +405,6 @@ class FdRun:
         # from computed steps
         self.x_prev, self.dt_prev = (self.x, dt) if tau > 0 else (None, None)
         self.x, self.F = x_new, F_new
-        self.stats["newton_iterations"] += its
 
     def accept(self, tau):
         self.record(tau)
@@ -378,7 +415,9 @@ class FdRun:
                 f"(t = {tau * self.seconds_per_tau / 3600:.6g} h): Newton did not "
                 f"converge after {self.num.max_cutbacks} step halvings (last step "
                 f"{dt:.3g}: {reason}); the result up to that time is kept{where}. Try a "
-                "smaller numerics.first_step, more numerics.n_steps or more n_points.")
+                "smaller numerics.first_step, "
+                + ("a smaller numerics.time_tol" if self.num.stepping == "adaptive"
+                   else "more numerics.n_steps") + " or more n_points.")
 
 
 def _options(params: Parameters, tau_end: float, given: dict) -> dict:
@@ -414,7 +453,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
           growth_rate: float | None = None, n_startup: int | None = None,
           profile_tau: np.ndarray | None = None, newton_atol: float = 1e-10,
           newton_xtol: float = 1e-12, newton_max_it: int | None = None,
-          predictor: bool = True) -> SwellingResult:
+          predictor: bool = True, stepping: str | None = None) -> SwellingResult:
     """Run the reduced J-form solver from tau = 0 to ``tau_end`` (tau = D0 t / a^2).
 
     Options (keyword, default from ``params.numerics`` where one exists): ``n_points`` cells
@@ -424,7 +463,9 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     the profiles; default ``numerics.n_profiles`` log-spaced, plus tau = 0), Newton
     tolerances ``newton_atol`` (scaled residual, 1e-10), ``newton_xtol`` (estimated error
     in log(J - 1) left after the last update, 1e-12) and ``newton_max_it``
-    (``numerics.snes_max_it``), ``predictor`` (extrapolated initial guess, True).
+    (``numerics.snes_max_it``), ``predictor`` (extrapolated initial guess, True),
+    ``stepping`` (``numerics.stepping``, but ``"geometric"`` when ``n_steps`` or
+    ``growth_rate`` is given).
 
     Serial; under MPI every rank computes the same cheap run and rank 0 writes ``out_dir``.
     Raises :class:`SolverFailure` (with the partial result) if a step fails after
@@ -435,22 +476,40 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
         first_step=first_step, growth_rate=growth_rate, n_startup=n_startup,
         newton_atol=newton_atol, newton_xtol=newton_xtol, newton_max_it=newton_max_it,
         predictor=predictor))
-    grid = time_grid_c(tau_end, o["n_steps"], o["growth_rate"])
+    num = params.numerics
+    if stepping is None:      # a grid given by keyword asks for the geometric grid
+        explicit = n_steps is not None or growth_rate is not None
+        stepping = "geometric" if explicit else num.stepping
+    if stepping not in ("adaptive", "geometric"):
+        raise ParameterError(f"stepping = {stepping!r} is not allowed: choose 'adaptive' or "
+                             "'geometric'.")
+    adaptive = stepping == "adaptive"
+    grid = (np.array([0.0, o["first_step"], tau_end]) if adaptive
+            else time_grid_c(tau_end, o["n_steps"], o["growth_rate"]))
     root = comm is None or comm.rank == 0
     run = FdRun(params, seconds_per_tau, out_dir, o)
     if profile_tau is None:
-        profile_tau = output_times(grid, params.numerics.n_profiles)
+        profile_tau = output_times(grid, num.n_profiles)
     profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
     run.record(0.0)
     bar = None
     if progress and root:
         from tqdm import tqdm
-        bar = tqdm(total=len(grid) - 1, desc=f"fd {params.name}", unit="step", leave=False)
+        bar = tqdm(total=None if adaptive else len(grid) - 1, desc=f"fd {params.name}",
+                   unit="step", leave=False)
     try:
-        march(grid, theta=o["theta"], n_startup=o["n_startup"],
-              max_cutbacks=params.numerics.max_cutbacks, attempt=run.attempt,
-              accept=run.accept, outputs=profile_tau, snapshot=run.snapshot,
-              give_up=run.give_up, stats=run.stats, bar=bar)
+        if adaptive:
+            march_adaptive(tau_end, first_step=o["first_step"], tol=num.time_tol,
+                           theta=o["theta"], n_startup=o["n_startup"],
+                           max_cutbacks=num.max_cutbacks, stepper=run, accept=run.accept,
+                           give_up=run.give_up, stats=run.stats, outputs=profile_tau,
+                           snapshot=run.snapshot, bar=bar,
+                           max_step_ratio=num.max_step_ratio)
+        else:
+            march(grid, theta=o["theta"], n_startup=o["n_startup"],
+                  max_cutbacks=num.max_cutbacks, attempt=run.attempt,
+                  accept=run.accept, outputs=profile_tau, snapshot=run.snapshot,
+                  give_up=run.give_up, stats=run.stats, bar=bar)
     except (SolverFailure, KeyboardInterrupt) as exc:
         res = run.result(False, str(exc) or "interrupted")
         if root and out_dir is not None:

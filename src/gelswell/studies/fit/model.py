@@ -30,7 +30,7 @@ from gelswell.api import SOLVERS
 from gelswell.errors import ParameterError, SolverFailure
 from gelswell.model import constitutive as cl
 from gelswell.model import equilibrium, timescale
-from gelswell.model.parameters import Parameters
+from gelswell.model.parameters import Numerics, Parameters
 from gelswell.studies.fit.data import Curve
 from gelswell.studies.fit.keys import FitKey
 
@@ -108,10 +108,26 @@ class Transient:
         return out
 
 
+def on_fixed_grid(p: Parameters) -> Parameters:
+    """The parameters of a fit's transient solve: on the geometric time grid, so that the
+    model is a smooth function of the fitted parameters (adaptive steps change with them,
+    and their jumps would spoil the finite-difference derivatives of the fit)."""
+    num, default = p.numerics, Numerics()
+    if num.stepping == "geometric":
+        return p
+    for key in ("time_tol", "max_step_ratio"):
+        if getattr(num, key) != getattr(default, key):
+            raise FitError(f"numerics.{key} does not apply to fits: they solve on the "
+                           "geometric time grid (numerics.n_steps), on which the model is a "
+                           "smooth function of the fitted parameters.")
+    return p.with_values({"numerics.stepping": "geometric"})
+
+
 def solve_transient(p: Parameters, tau_end: float, solver: str = "fem",
                     options: Mapping[str, Any] | None = None) -> Transient:
     """One transient run to ``tau_end``, as an interpolant of the surface stretch in tau."""
     module = importlib.import_module(SOLVERS[solver])   # as api.simulate, time unit known
+    p = on_fixed_grid(p)
     opts = dict(options or {})
     opts.setdefault("profile_tau", np.array([tau_end]))
     try:

@@ -17,8 +17,23 @@ from gelswell.model.presets import PAPER_CASES, preset
 from gelswell.mpi import is_root
 from gelswell.results import SwellingResult
 
-#: Reduced resolution of ``--quick`` (coarser meshes struggle with the initial jump).
-QUICK_VALUES = {"numerics.n_elements": 120, "numerics.n_steps": 120}
+#: Reduced resolution of ``--quick`` (coarser meshes struggle with the initial jump), with
+#: adaptive steps (the default) and with geometric steps (0.2.0's ``--quick``).
+QUICK_VALUES = {"numerics.n_elements": 120, "numerics.time_tol": 1e-3}
+QUICK_GEOMETRIC_VALUES = {"numerics.n_elements": 120, "numerics.n_steps": 120}
+
+
+def resolution(quick: bool, stepping: str | None, adaptive_quick: dict,
+               geometric_quick: dict) -> dict:
+    """The parameter values of a paper run: ``stepping`` (None: the default, adaptive) and,
+    if ``quick``, the reduced resolution of that stepping."""
+    if stepping not in (None, "adaptive", "geometric"):
+        raise ParameterError(f"stepping {stepping!r} is not allowed: choose adaptive or "
+                             "geometric.")
+    values = {} if stepping is None else {"numerics.stepping": stepping}
+    if quick:
+        values.update(geometric_quick if stepping == "geometric" else adaptive_quick)
+    return values
 #: Fig. 8: the constant-chi variants of the paper's cases (paper section 7.1).
 CONSTANT_CHI_CASES = tuple(f"{c}-constant-chi" for c in PAPER_CASES)
 #: Labels and line colours of the three cases.
@@ -28,19 +43,21 @@ CASE_COLORS = {"free": "tab:blue", "membrane-1.14MPa": "tab:orange",
                "membrane-2.24MPa": "tab:green"}
 
 
-def case_parameters(name: str, quick: bool = False):
-    """The preset ``name``, at the ``--quick`` resolution if ``quick``."""
-    params = preset(name)
-    return params.with_values(QUICK_VALUES) if quick else params
+def case_parameters(name: str, quick: bool = False, stepping: str | None = None):
+    """The preset ``name``, at the ``--quick`` resolution if ``quick``, with the time steps
+    ``stepping`` (None: the default)."""
+    values = resolution(quick, stepping, QUICK_VALUES, QUICK_GEOMETRIC_VALUES)
+    return preset(name).with_values(values) if values else preset(name)
 
 
 def run_cases(out: str | Path | None = None, *, quick: bool = False, hours: float = 20.0,
-              progress: bool = True, cases=PAPER_CASES) -> dict[str, SwellingResult]:
+              progress: bool = True, cases=PAPER_CASES,
+              stepping: str | None = None) -> dict[str, SwellingResult]:
     """Run the paper's cases with the FEM solver; save each into ``out/CASE`` if given."""
     results = {}
     for i, name in enumerate(cases, 1):
         t0 = time.perf_counter()
-        res = simulate(case_parameters(name, quick), solver="fem", hours=hours,
+        res = simulate(case_parameters(name, quick, stepping), solver="fem", hours=hours,
                        out_dir=None if out is None else Path(out) / name, progress=progress)
         if out is not None and is_root():
             res.save(Path(out) / name)

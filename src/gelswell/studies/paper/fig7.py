@@ -18,10 +18,12 @@ from gelswell.model import constitutive as cl
 from gelswell.model import equilibrium, membrane
 from gelswell.model.parameters import Parameters
 from gelswell.model.presets import preset
+from gelswell.studies.paper.cases import resolution
 from gelswell.studies.paper.fig7_plot import draw_fig7
 from gelswell.studies.paper.fig7_spec import (  # noqa: F401
     EQ23_EXPONENT,
     FIG7_CASES,
+    FIG7_QUICK_GEOMETRIC_VALUES,
     FIG7_QUICK_VALUES,
     FIG7_STATEMENTS,
     FIG7_TAU_END,
@@ -158,15 +160,16 @@ def _transient_vs_roots(kin: dict[str, SweepResult]) -> dict:
     return dict(worst=worst, worst_sig=worst_sig, n_ok=n_ok, n_failed=n_failed)
 
 
-def _fig7_bases(quick: bool) -> dict[str, Parameters]:
+def _fig7_bases(quick: bool, stepping: str | None = None) -> dict[str, Parameters]:
     bases = {c: preset(c) for c in FIG7_CASES}
-    if quick:
-        bases = {c: p.with_values(FIG7_QUICK_VALUES) for c, p in bases.items()}
+    values = resolution(quick, stepping, FIG7_QUICK_VALUES, FIG7_QUICK_GEOMETRIC_VALUES)
+    if values:
+        bases = {c: p.with_values(values) for c, p in bases.items()}
     return bases
 
 
 def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
-               jobs: int = 1, comm=None) -> dict:
+               jobs: int = 1, comm=None, stepping: str | None = None) -> dict:
     """The paper's Fig. 7: run the kinetics sweeps (FEM, tau up to :data:`FIG7_TAU_END`),
     the dense equilibrium sweeps and the power-law fits; draw ``out/fig7.png`` and
     ``out/fig7.pdf``; the sweeps' csv files go to ``out/fig7/``.
@@ -175,7 +178,8 @@ def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
     max_transient_rel_diff=...)``; ``rows`` have the format of
     :func:`gelswell.studies.paper.paper_table` (no "|" in their texts: they go into a Markdown
     table).  ``quick``: fewer
-    kinetics cases and 120 time steps.  Under mpirun the cases are split across the ranks
+    kinetics cases and a looser numerics.time_tol (120 steps with ``stepping`` geometric).
+    Under mpirun the cases are split across the ranks
     (``jobs`` is then ignored); only rank 0 draws and gets paths and rows."""
     from mpi4py import MPI
     comm = comm or MPI.COMM_WORLD
@@ -189,7 +193,7 @@ def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
                   "cases)", flush=True)
         jobs = 1
     ranges = fig7_ranges(quick)
-    bases = _fig7_bases(quick)
+    bases = _fig7_bases(quick, stepping)
     plans, tasks = _kinetics_plan(bases, ranges, sub)
     if root:
         sub.mkdir(parents=True, exist_ok=True)

@@ -20,8 +20,9 @@ PAPER_EXPONENT_STRETCH = -0.102
 PAPER_EXPONENT_STRESS = 0.796
 #: End time (tau = D0 t / a^2) of the Fig. 7 kinetics: every case reaches its equilibrium.
 FIG7_TAU_END = 2000.0
-#: Reduced numerics of ``quick``.
-FIG7_QUICK_VALUES = {"numerics.n_steps": 120}
+#: Reduced numerics of ``quick`` (adaptive steps, the default; geometric steps, 0.2.0's).
+FIG7_QUICK_VALUES = {"numerics.time_tol": 1e-3}
+FIG7_QUICK_GEOMETRIC_VALUES = {"numerics.n_steps": 120}
 FIG7_CASES = ("free", "membrane-2.24MPa")
 #: Left end of the kinetics axes (tau): nothing visible happens before.
 FIG7_TAU_MIN = 1e-4

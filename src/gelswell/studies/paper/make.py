@@ -37,19 +37,21 @@ def make_figures(results: Mapping[str, SwellingResult], out: str | Path) -> list
 
 
 def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
-               progress: bool = True, fig7: bool = True, jobs: int = 1) -> dict:
+               progress: bool = True, fig7: bool = True, jobs: int = 1,
+               stepping: str | None = None) -> dict:
     """Run the three cases and their constant-chi variants, save them, fit the TF model, run
     the parametric study (``fig7``), draw the figures, write the table.
 
     Returns ``results``, ``constant_chi`` (the runs), ``tf`` (the fits) and ``paths`` (the
     files written; figures and table on the root rank only)."""
     out = Path(out)
-    results = run_cases(out, quick=quick, progress=progress)
-    cchi = run_cases(out, quick=quick, progress=progress, cases=CONSTANT_CHI_CASES)
+    results = run_cases(out, quick=quick, progress=progress, stepping=stepping)
+    cchi = run_cases(out, quick=quick, progress=progress, cases=CONSTANT_CHI_CASES,
+                     stepping=stepping)
     paths, extra = [], []
     if fig7:
         from gelswell.studies.paper.fig7 import paper_fig7
-        made7 = paper_fig7(out, quick=quick, progress=progress, jobs=jobs)
+        made7 = paper_fig7(out, quick=quick, progress=progress, jobs=jobs, stepping=stepping)
         paths += list(made7.get("paths", []))
         extra = list(made7.get("rows", []))
     tf = {}

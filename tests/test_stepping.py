@@ -1,0 +1,114 @@
+"""Error-controlled adaptive time steps (gelswell.stepping.march_adaptive), FEM and FD.
+
+The references are independent of the controller's own estimate: the exact local error of
+the theta-method on polynomial solutions, and runs of the same spatial discretisation with
+a 100x tighter ``numerics.time_tol`` (so that the measured error is the time error alone).
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gelswell import simulate
+from gelswell.api import end_tau
+from gelswell.errors import ParameterError, SolverFailure
+from gelswell.model.presets import preset
+from gelswell.stepping import error_factor, predict, time_grid
+
+HOURS = np.array([0.5, 1, 2, 5, 10, 15])
+
+
+def test_predictor_is_exact_for_polynomials():
+    times = [0.3, 0.5, 0.9]
+    states = [np.array([t**2 - 3 * t + 1, 2.0]) for t in times]
+    np.testing.assert_allclose(predict(times, states, 1.7), [1.7**2 - 3 * 1.7 + 1, 2.0],
+                               rtol=1e-13)
+    line = [np.array([2 * t - 1]) for t in times[-2:]]
+    np.testing.assert_allclose(predict(times[-2:], line, 1.2), [2 * 1.2 - 1], rtol=1e-13)
+
+
+@pytest.mark.parametrize("h", [0.1, 0.37, 1.3])
+def test_error_factor_gives_the_exact_local_error(h):
+    # x' = f(t): Crank-Nicolson is the trapezoidal rule; for x = t^3 (x''' constant) the
+    # local error and the predictor's miss are exactly the leading terms
+    times = [0.2, 0.5, 1.1]
+    x = lambda t: t**3                                          # noqa: E731
+    t, t1 = times[-1], times[-1] + h
+    x_cn = x(t) + h / 2 * (3 * t**2 + 3 * t1**2)
+    pred = predict(times, [np.array([x(s)]) for s in times], t1)[0]
+    assert error_factor(times, h, 2) * (x_cn - pred) == pytest.approx(x_cn - x(t1), rel=1e-10)
+    # backward Euler on x = t^2 with the linear predictor
+    x2 = lambda t: t**2                                         # noqa: E731
+    x_be = x2(t) + h * 2 * t1
+    pred = predict(times[-2:], [np.array([x2(s)]) for s in times[-2:]], t1)[0]
+    assert error_factor(times[-2:], h, 1) * (x_be - pred) == pytest.approx(x_be - x2(t1),
+                                                                           rel=1e-10)
+
+
+def _run(solver, tol, name="membrane-2.24MPa", **extra):
+    space = {"numerics.n_elements": 30} if solver == "fem" else {"numerics.fd_points": 50}
+    p = preset(name).with_values({"numerics.time_tol": tol, **space, **extra})
+    tau_end, spt = end_tau(p, hours=15)
+    opts = {"xdmf": False} if solver == "fem" else {}
+    return simulate(p, solver=solver, hours=15, profile_tau=HOURS * 3600 / spt, **opts)
+
+
+@pytest.mark.parametrize("solver", ["fem", "fd"])
+def test_the_error_follows_time_tol(solver):
+    ref = _run(solver, 1e-6).stretch_at(HOURS * 3600)
+    errs = [np.max(np.abs(_run(solver, tol).stretch_at(HOURS * 3600) / ref - 1))
+            for tol in (1e-3, 1e-4)]
+    assert errs[0] / errs[1] >= 5, errs
+    assert errs[0] < 1e-3, errs
+
+
+@pytest.mark.parametrize("solver", ["fem", "fd"])
+def test_output_times_are_hit_exactly(solver):
+    res = _run(solver, 1e-3)
+    spt = end_tau(preset("membrane-2.24MPa"), hours=15)[1]
+    t = np.asarray(res.time_s)
+    for h in HOURS:
+        assert np.min(np.abs(t - 3600 * h)) <= 1e-9 * 3600 * h, h
+    assert res.tau[-1] == pytest.approx(15 * 3600 / spt, rel=1e-14)
+    assert np.all(np.diff(res.tau) > 0)
+    assert res.stats["steps"] == len(res.tau) - 1
+
+
+def test_geometric_keeps_its_grid():
+    p = preset("membrane-2.24MPa").with_values({"numerics.stepping": "geometric",
+                                                "numerics.n_steps": 40})
+    tau_end = end_tau(p, hours=5)[0]
+    grid = time_grid(tau_end, 40, p.numerics.first_step)
+    for res in (simulate(p, solver="fem", hours=5, xdmf=False),
+                simulate(p, solver="fd", hours=5, n_points=50)):
+        assert res.stats["steps"] == 40
+        np.testing.assert_allclose(res.tau, grid, rtol=1e-12, atol=0)
+
+
+def test_a_forced_failure_under_adaptive_steps_keeps_the_partial_result(tmp_path):
+    # one Newton iteration per step cannot converge once the swelling front moves
+    p = preset("free").with_values({"numerics.snes_max_it": 1, "numerics.max_cutbacks": 2,
+                                    "numerics.n_elements": 20})
+    with pytest.raises(SolverFailure, match=r"did not converge at tau = .*time_tol") as info:
+        simulate(p, solver="fem", hours=5, out_dir=tmp_path, xdmf=False)
+    part = info.value.result
+    assert part is not None and not part.complete
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["complete"] is False and "did not converge" in summary["message"]
+    assert summary["stats"]["rejected"] >= 3
+
+
+def test_parameters_the_stepping_would_ignore_are_refused():
+    with pytest.raises(ParameterError, match="n_steps .* does not use"):
+        simulate(preset("free").with_values({"numerics.n_steps": 60}), solver="fd", hours=1)
+    with pytest.raises(ParameterError, match="time_tol .*'geometric' does not use"):
+        simulate(preset("free").with_values({"numerics.stepping": "geometric",
+                                             "numerics.time_tol": 1e-3}), solver="fd",
+                 hours=1)
+    for bad in (0.0, 1.0, -1e-3, float("nan")):
+        with pytest.raises(ParameterError, match="time_tol"):
+            preset("free").with_values({"numerics.time_tol": bad})
+    with pytest.raises(ParameterError, match="stepping"):
+        preset("free").with_values({"numerics.stepping": "bdf"})
