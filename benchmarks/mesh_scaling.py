@@ -1,9 +1,14 @@
 """Wall time against degrees of freedom of the 3-D octant (docs/performance.md): the same
-short run (membrane-2.24MPa preswollen to J0 = 2, 1 h, numerics.n_steps steps) on the
-octant meshes, serial or under MPI, with the direct solver (MUMPS) or an iterative one
-(GMRES preconditioned by block Jacobi / ILU(0) per rank, through the gelswell_ PETSc options).
+short run (membrane-2.24MPa preswollen to J0 = 2, 1 h, adaptive steps) on the octant
+meshes, serial or under MPI, with one of the linear solvers (through the gelswell_ PETSc
+options):
 
-    .venv/bin/python benchmarks/mesh_scaling.py [--solver direct|iterative] [--steps 40]
+- ``direct`` (the default of mesh runs): GMRES preconditioned by MUMPS's LU of the Jacobian,
+  refactorised every 3rd Newton iteration (fem/snes.py MESH_OPTIONS);
+- ``direct-fresh``: MUMPS's LU of every Jacobian (``ksp_type preonly``; 0.3.0's mesh default);
+- ``iterative``: GMRES preconditioned by block Jacobi / ILU(0) per rank.
+
+    .venv/bin/python benchmarks/mesh_scaling.py [--solver direct|direct-fresh|iterative]
     mpirun -n 2 .venv/bin/python benchmarks/mesh_scaling.py ...
 
 prints one JSON line per mesh (rank 0): dofs, ranks, wall time, steps, Newton iterations and
@@ -22,24 +27,23 @@ from gelswell.model import timescale
 from gelswell.model.presets import preset
 
 MESHES = ("sphere-octant-coarse", "sphere-octant", "sphere-octant-fine")
-ITERATIVE = {"ksp_type": "gmres", "pc_type": "bjacobi", "sub_pc_type": "ilu",
-             "ksp_rtol": "1e-10", "ksp_atol": "1e-14", "ksp_max_it": "2000"}
+SOLVERS = {"direct": None, "direct-fresh": {"ksp_type": "preonly"},
+           "iterative": {"ksp_type": "gmres", "pc_type": "bjacobi", "sub_pc_type": "ilu",
+                         "ksp_rtol": "1e-10", "ksp_atol": "1e-14", "ksp_max_it": "2000"}}
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--solver", choices=("direct", "iterative"), default="direct")
-    ap.add_argument("--steps", type=int, default=40)
+    ap.add_argument("--solver", choices=tuple(SOLVERS), default="direct")
     ap.add_argument("--meshes", default=",".join(MESHES))
     ap.add_argument("--hours", type=float, default=1.0)
     a = ap.parse_args(argv)
     comm = MPI.COMM_WORLD
     for mesh in a.meshes.split(","):
         p = preset("membrane-2.24MPa").with_values(
-            {"material.J0": 2.0, "geometry.shape": "solid", "geometry.mesh": mesh,
-             "numerics.n_steps": a.steps})
+            {"material.J0": 2.0, "geometry.shape": "solid", "geometry.mesh": mesh})
         spt = timescale.time_unit_s(p)
-        opts = ITERATIVE if a.solver == "iterative" else None
+        opts = SOLVERS[a.solver]
         comm.barrier()
         t = time.perf_counter()
         res = solve(p, 3600 * a.hours / spt, seconds_per_tau=spt, comm=comm, xdmf=False,

@@ -9,7 +9,11 @@ surface, the surface stress, the water uptake, and the water
 balance (flux integral - uptake); the wall time and the dofs.
 
     .venv/bin/python benchmarks/meshes_vs_1d.py [--meshes a,b,...] [--cases free,...]
-        [--out results/benchmarks/meshes_vs_1d.json]
+        [--stepping geometric|adaptive] [--out results/benchmarks/meshes_vs_1d.json]
+
+``--stepping geometric`` (the default here): the mesh run and its 1-D reference take the same
+240 steps, so that they differ by the spatial discretisation only (the convergence tables);
+``adaptive``: both at the default error control (the cost of a default run).
 """
 from __future__ import annotations
 
@@ -56,10 +60,12 @@ def main(argv=None) -> None:
     ap.add_argument("--meshes", default=",".join(MESHES))
     ap.add_argument("--cases", default="free,membrane-2.24MPa")
     ap.add_argument("--out", default="results/benchmarks/meshes_vs_1d.json")
+    ap.add_argument("--stepping", choices=("geometric", "adaptive"), default="geometric")
     a = ap.parse_args(argv)
     rows = []
     for case in a.cases.split(","):
-        base = preset(case).with_values({"material.J0": J0[case]})
+        base = preset(case).with_values({"material.J0": J0[case],
+                                         "numerics.stepping": a.stepping})
         ref = gelswell.simulate(base, solver="fem", hours=max(HOURS))
         for mesh in a.meshes.split(","):
             p = base.with_values({"geometry.shape": MESHES[mesh], "geometry.mesh": mesh})

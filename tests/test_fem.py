@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from mpi4py import MPI
 
 from gelswell.api import end_tau, simulate
 from gelswell.errors import SolverFailure
@@ -167,9 +168,35 @@ def test_petsc_options_of_one_run_do_not_leak_into_the_next():
     p = preset("free").with_values({"numerics.n_elements": 30, "numerics.stepping": "geometric",
                                     "numerics.n_steps": 30})
     tau, spt = end_tau(p, hours=0.5)
-    solve(p, tau, seconds_per_tau=spt, xdmf=False,
-          petsc_options={"pc_factor_mat_solver_type": "petsc",
-                         "pc_factor_mat_ordering_type": "natural"})
     opts = PETSc.Options()
-    assert opts.getString(OPTIONS_PREFIX + "pc_factor_mat_solver_type") == "mumps"
-    assert not opts.hasName(OPTIONS_PREFIX + "pc_factor_mat_ordering_type")
+    for given in ({"pc_factor_mat_solver_type": "petsc", "pc_factor_mat_ordering_type": "rcm"},
+                  {"pc_factor_mat_solver_type": "mumps"}, None):
+        solve(p, tau, seconds_per_tau=spt, xdmf=False, petsc_options=given)
+        # neither the run's own options nor the defaults it put in stay behind
+        assert not [k for k in opts.getAll() if k.startswith(OPTIONS_PREFIX)], given
+    opts[OPTIONS_PREFIX + "pc_factor_mat_solver_type"] = "mumps"    # the user's own stay
+    try:
+        solve(p, tau, seconds_per_tau=spt, xdmf=False)
+        assert opts.getString(OPTIONS_PREFIX + "pc_factor_mat_solver_type") == "mumps"
+    finally:
+        opts.delValue(OPTIONS_PREFIX + "pc_factor_mat_solver_type")
+
+
+def test_a_run_that_reuses_the_forms_of_an_earlier_one_gives_the_same_result():
+    from gelswell.fem import reuse
+    base = preset("membrane-2.24MPa").with_values({"numerics.n_elements": 30,
+                                                   "numerics.time_tol": 1e-3})
+    other = base.with_values({"material.chi1": 0.1, "membrane.G_m": 3e6})
+    reuse.clear()
+    simulate(base, solver="fem", hours=2, xdmf=False)
+    built = reuse.get(other, MPI.COMM_WORLD)
+    assert built is not None                    # only the material Constants differ
+    reused = simulate(other, solver="fem", hours=2, xdmf=False)
+    assert reuse.get(other, MPI.COMM_WORLD) is built
+    reuse.clear()
+    fresh = simulate(other, solver="fem", hours=2, xdmf=False)
+    np.testing.assert_array_equal(reused.tau, fresh.tau)
+    np.testing.assert_array_equal(reused.stretch, fresh.stretch)
+    np.testing.assert_array_equal(reused.series["surface_stress_Pa"],
+                                  fresh.series["surface_stress_Pa"])
+    assert reuse.key(base.with_values({"material.J0": 1.05})) != reuse.key(base)

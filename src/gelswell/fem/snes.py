@@ -107,29 +107,25 @@ class DomainGuard:
 
 def set_default_options(prefix: str, defaults: dict, overrides: dict | None):
     """Put ``defaults`` into PETSc's options database unless already set, then ``overrides``;
-    returns a function that takes both out again (restoring what was there), so that the
-    options of one run do not leak into the next run of the same process."""
+    returns a function that takes both out again (restoring what was there before), so that
+    the options of one run do not leak into the next run of the same process."""
     opts = PETSc.Options()
-    added = []
+    keys = list(dict.fromkeys([*defaults, *(overrides or {})]))
+    before = {k: (opts.getString(prefix + k) if opts.hasName(prefix + k) else None)
+              for k in keys}
     for k, v in defaults.items():
-        if not opts.hasName(prefix + k):
+        if before[k] is None:
             opts[prefix + k] = v
-            added.append(k)
-    before = {}
     for k, v in (overrides or {}).items():
-        before[k] = opts.getString(prefix + k) if opts.hasName(prefix + k) else None
         opts[prefix + k] = v
 
     def restore() -> None:   # idempotent
         for k, old in before.items():
-            opts.delValue(prefix + k)
+            if opts.hasName(prefix + k):
+                opts.delValue(prefix + k)
             if old is not None:
                 opts[prefix + k] = old
-        for k in added:
-            if k not in before:
-                opts.delValue(prefix + k)
         before.clear()
-        added.clear()
     return restore
 
 
@@ -146,12 +142,24 @@ DIRECT = ("lu", "cholesky")
 SERIAL_1D_OPTIONS = {"pc_factor_mat_solver_type": "petsc", "pc_factor_mat_ordering_type": "natural"}
 
 
-def _defaults(overrides: dict | None, serial_1d: bool = False) -> dict:
+#: meshes: the factorisation (most of a 3-D Newton iteration) is reused for 3 iterations,
+#: across steps; GMRES with the exact Jacobian keeps Newton's convergence (docs/meshes.md)
+MESH_OPTIONS = {"ksp_type": "gmres", "snes_lag_preconditioner": "3",
+                "snes_lag_preconditioner_persists": "true"}
+
+
+def _defaults(overrides: dict | None, serial_1d: bool = False, mesh: bool = False) -> dict:
     """The default options, without the factorisation package when the user chose a
     preconditioner other than a direct one (it would be an unused option); for a serial
-    1-D run, PETSc's own LU unless the user chose the factorisation package."""
+    1-D run, PETSc's own LU unless the user chose the factorisation package; for a mesh,
+    :data:`MESH_OPTIONS` unless the user chose the linear solver."""
     out = dict(DEFAULT_PETSC_OPTIONS)
     opts = PETSc.Options()
+
+    def chose(key):
+        return key in (overrides or {}) or opts.hasName(OPTIONS_PREFIX + key)
+    if mesh and not chose("ksp_type"):
+        out.update(MESH_OPTIONS)
     chosen = "pc_factor_mat_solver_type" in (overrides or {}) or opts.hasName(
         OPTIONS_PREFIX + "pc_factor_mat_solver_type")
     if serial_1d and not chosen:
@@ -200,8 +208,8 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
     snes = PETSc.SNES().create(comm)
     snes.setOptionsPrefix(OPTIONS_PREFIX)
     serial_1d = comm.size == 1 and not prob.geom.on_mesh
-    restore = set_default_options(OPTIONS_PREFIX, _defaults(petsc_options, serial_1d),
-                                  petsc_options)
+    restore = set_default_options(OPTIONS_PREFIX, _defaults(petsc_options, serial_1d,
+                                                            prob.geom.on_mesh), petsc_options)
     snes.setFunction(problem.F, b)
     snes.setJacobian(problem.J, A)
     # stol = 0: a step shortened by the domain guard must not count as convergence

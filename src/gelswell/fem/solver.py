@@ -217,18 +217,21 @@ class FemRun:
         starts = [prob.w_n.x.array]
         if guess is not None and self._usable(guess):
             starts.insert(0, guess)
+        if may_merge is None:
+            may_merge = self.stats["steps"] == 0
+        # adaptive steps: a first step that may be merged gives up after two levels of
+        # continuation (the merged, longer one is cheaper than the deep continuation)
+        levels = 2 if (self.adaptive and may_merge) else 5
         for x0 in starts:
             prob.w.x.array[:] = x0
             ok, reason, its = continuation_solve(self.snes, self.x, prob.w, prob.bcs,
                                                  prob.mu_b, self.mu_start, self.comm,
-                                                 target=target)
+                                                 max_levels=levels, target=target)
             if ok:
                 self.stats["newton_iterations"] += its
                 break
             self.stats["newton_iterations_failed"] = (
                 self.stats.get("newton_iterations_failed", 0) + its)
-        if may_merge is None:
-            may_merge = self.stats["steps"] == 0
         if not ok and self.mu_start != 0.0 and may_merge:
             # The jump at t = 0+: on a mesh whose surface cell is much thicker than the
             # swollen layer of a tiny first step, the discrete step may have no solution
