@@ -208,14 +208,19 @@ def test_interrupt_keeps_history_and_summary(tmp_path, sig, status):
     assert s["tau_end"] == pytest.approx(h["tau"][-1], rel=1e-15)
 
 
-def test_sigkill_then_resume_gives_the_uninterrupted_history(tmp_path):
+#: the same with adaptive steps (the checkpoint holds the predictor's last states)
+LONG_ADAPTIVE_RUN = ["run", "--quiet", "--set", "numerics.time_tol=1e-6"]   # about 5 s
+
+
+@pytest.mark.parametrize("run", [LONG_RUN, LONG_ADAPTIVE_RUN], ids=["geometric", "adaptive"])
+def test_sigkill_then_resume_gives_the_uninterrupted_history(tmp_path, run):
     ref, out = tmp_path / "ref", tmp_path / "o"
-    p = start(*LONG_RUN, "--out", out)
+    p = start(*run, "--out", out)
     _wait_for(out / "checkpoint.npz", p)
     time.sleep(1.0)
     p.send_signal(signal.SIGKILL)
     p.wait(timeout=60)
-    assert gelswell(*LONG_RUN, "--out", ref).returncode == 0
+    assert gelswell(*run, "--out", ref).returncode == 0
     s = json.loads((out / "summary.json").read_text())
     assert s["complete"] is False                 # the last periodic summary says so
     proc = gelswell("run", "--resume", out)
