@@ -207,13 +207,12 @@ def error_factor(times, dt: float, order: int) -> float:
 class AdaptiveStepper:
     """What :func:`march_adaptive` needs of a solver (FEM and FD implement it).
 
-    * ``state()``: a copy of the current state vector (this process's part);
     * ``solve_step(tau, dt, th, guess)``: solve the step from ``tau`` (``guess`` an initial
       iterate or None); None on success (the new state held as the trial), :data:`MERGE`,
       or raises :class:`StepRejected`;
     * ``trial()``: the trial state; ``commit(tau, dt, th)``: make it the current state;
-    * ``error_norm(est, x_new, x_old)``: the largest ``|est|`` relative to each field's
-      size (the same on every process).
+    * ``error_norm(est, x_new, x_old)``: the size of the error estimate ``est`` relative to
+      the state's (the same on every process).
     """
 
 
@@ -241,8 +240,7 @@ def march_adaptive(tau_end: float, *, first_step: float, tol: float, theta: floa
     them, by the error estimate) and ``cutbacks`` (Newton failures halved).
     """
     loop = _Adaptive(tau_end, first_step, tol, theta, max(n_startup, 2), max_cutbacks,
-                     stepper, give_up, stats, outputs, start)
-    loop.max_step_ratio = max_step_ratio
+                     max_step_ratio, stepper, give_up, stats, outputs, start)
     if start is None:
         snapshot(0.0)
     while loop.tau < tau_end * (1 - 1e-14):
@@ -263,9 +261,10 @@ def march_adaptive(tau_end: float, *, first_step: float, tol: float, theta: floa
 class _Adaptive:
     """The state of :func:`march_adaptive`: time, proposed step, predictor history."""
 
-    def __init__(self, tau_end, first_step, tol, theta, n_be, max_cutbacks, stepper, give_up,
-                 stats, outputs, start):
+    def __init__(self, tau_end, first_step, tol, theta, n_be, max_cutbacks, max_step_ratio,
+                 stepper, give_up, stats, outputs, start):
         self.tol, self.theta, self.n_be, self.max_cutbacks = tol, theta, n_be, max_cutbacks
+        self.max_step_ratio = max_step_ratio
         self.stepper, self.give_up, self.stats = stepper, give_up, stats
         self.first_step = float(first_step)
         stats.setdefault("rejected_error", 0)

@@ -28,7 +28,7 @@ class Built:
     prob: object           # fem.problem.MixedProblem
     parts: tuple           # fem.snes.snes_parts
     post: object           # fem.post.Post
-    weights: list | None = None   # FemRun._field_weights
+    weights: tuple | None = None  # FemRun._displacement_weights
 
 
 _CACHE: "OrderedDict[tuple, Built]" = OrderedDict()

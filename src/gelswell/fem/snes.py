@@ -160,11 +160,8 @@ def _defaults(overrides: dict | None, serial_1d: bool = False, mesh: bool = Fals
         return key in (overrides or {}) or opts.hasName(OPTIONS_PREFIX + key)
     if mesh and not chose("ksp_type"):
         out.update(MESH_OPTIONS)
-    chosen = "pc_factor_mat_solver_type" in (overrides or {}) or opts.hasName(
-        OPTIONS_PREFIX + "pc_factor_mat_solver_type")
-    if serial_1d and not chosen:
+    if serial_1d and not chose("pc_factor_mat_solver_type"):
         out.update(SERIAL_1D_OPTIONS)
-    opts = PETSc.Options()
     pc = (overrides or {}).get("pc_type") or (opts.getString(OPTIONS_PREFIX + "pc_type")
                                               if opts.hasName(OPTIONS_PREFIX + "pc_type")
                                               else "lu")

@@ -43,9 +43,6 @@ from gelswell.stepping import (
     time_grid,
 )
 
-#: the fields whose error estimate controls the adaptive steps (0: the displacement)
-CONTROLLED = (0,)
-
 __all__ = ["OPTIONS_PREFIX", "FemRun", "solve", "resume"]
 
 
@@ -90,7 +87,6 @@ class FemRun:
         self.profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
         self.flux_consistent = 0.0
         self.flux_pointwise = 0.0
-        self._fields = None          # owned dofs of each field (error_norm)
         self._target = 0.0
         self.stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0}
         self.damped_from = None   # tau from which ringing is damped by backward Euler
@@ -256,60 +252,46 @@ class FemRun:
         self.mu_start = self._target
         prob.w_n.x.array[:] = prob.w.x.array
 
-    def state(self) -> np.ndarray:
-        return self.prob.w_n.x.array.copy()
-
     def trial(self) -> np.ndarray:
         return self.prob.w.x.array.copy()
 
     def error_norm(self, est, x_new, x_old) -> float:
-        """max over the fields (u, mu and, on a mesh, p) of the volume-weighted RMS of
-        ``est`` (weights: the diagonal of the mass matrix) relative to the field's size, over
-        the owned dofs of all processes (stepping.march_adaptive).  A field's size: its
-        largest value in the two states, for u at least the final displacement."""
-        if self._fields is None:
-            if self.built.weights is None:
-                self.built.weights = self._field_weights()
-            self._fields = self.built.weights
-        local = np.zeros(3 * len(self._fields))
-        for i, (d, w) in enumerate(self._fields):
-            if d.size:
-                local[3 * i] = np.sum(w * est[d] ** 2)
-                local[3 * i + 1] = np.sum(w)
-                local[3 * i + 2] = max(np.max(np.abs(x_new[d])), np.max(np.abs(x_old[d])))
+        """The volume-weighted RMS of ``est`` over the displacement's owned dofs of all
+        processes (weights: the diagonal of the mass matrix), relative to the displacement's
+        size: its largest value in the two states, at least the final displacement
+        (stepping.march_adaptive)."""
+        if self.built.weights is None:
+            self.built.weights = self._displacement_weights()
+        d, w = self.built.weights
+        local = np.zeros(3)
+        if d.size:
+            local[:] = (np.sum(w * est[d] ** 2), np.sum(w),
+                        max(np.max(np.abs(x_new[d])), np.max(np.abs(x_old[d]))))
         if self.comm.size > 1:
             sums, maxs = np.empty_like(local), np.empty_like(local)
             self.comm.Allreduce(local, sums, op=MPI.SUM)
             self.comm.Allreduce(local, maxs, op=MPI.MAX)
-            local = np.where(np.arange(local.size) % 3 == 2, maxs, sums)
-        out = 0.0
-        for i in CONTROLLED:
-            e2, wsum, scale = local[3 * i: 3 * i + 3]
-            if i == 0:
-                scale = max(scale, self.u_size)
-            if wsum > 0 and scale > 0:
-                out = max(out, float(np.sqrt(e2 / wsum)) / scale)
-        return out
+            local = np.array([sums[0], sums[1], maxs[2]])
+        e2, wsum, scale = local
+        scale = max(scale, self.u_size)
+        return float(np.sqrt(e2 / wsum)) / scale if wsum > 0 else 0.0
 
-    def _field_weights(self):
-        """(owned dofs, mass-matrix diagonal there) of each field."""
+    def _displacement_weights(self):
+        """(owned dofs of the displacement, the mass matrix's diagonal there)."""
         import ufl
         prob = self.prob
         W = prob.W
         owned = W.dofmap.index_map.size_local * W.dofmap.index_map_bs
-        form = ufl.inner(ufl.TrialFunction(W), ufl.TestFunction(W)) * prob.geom.weight() \
-            * prob.dx
-        M = compat.create_matrix(compat.form(form))
-        compat.assemble_matrix(M, compat.form(form), [])
+        form = compat.form(ufl.inner(ufl.TrialFunction(W), ufl.TestFunction(W))
+                           * prob.geom.weight() * prob.dx)
+        M = compat.create_matrix(form)
+        compat.assemble_matrix(M, form, [])
         M.assemble()
         diag = M.getDiagonal().array.copy()
         M.destroy()
-        fields = []
-        for i in range(W.num_sub_spaces):
-            dofs = np.asarray(W.sub(i).collapse()[1], dtype=np.int64)
-            dofs = dofs[dofs < owned]
-            fields.append((dofs, np.abs(diag[dofs])))
-        return fields
+        dofs = np.asarray(W.sub(0).collapse()[1], dtype=np.int64)
+        dofs = dofs[dofs < owned]
+        return dofs, np.abs(diag[dofs])
 
     def bath_value(self, tau: float) -> float:
         """mu on the bath at ``tau``: 0, or on the linear ramp of numerics.bath_ramp."""

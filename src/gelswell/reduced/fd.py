@@ -86,7 +86,7 @@ from gelswell.errors import (
 from gelswell.geometry.radial import shape_of
 from gelswell.model import constitutive as cl
 from gelswell.model import equilibrium
-from gelswell.model.parameters import Parameters
+from gelswell.model.parameters import STEPPINGS, Parameters
 from gelswell.reduced.fd_shapes import RADIAL_BANDS, fv_shape, radial_faces
 from gelswell.results import PROFILE_FIELDS, RunRecorder, SwellingResult
 from gelswell.stepping import StepRejected, march, march_adaptive, output_times, time_grid_c
@@ -374,9 +374,6 @@ class FdRun:
     def trial(self):
         return self._trial.copy()
 
-    def state(self):
-        return self.x.copy()
-
     def error_norm(self, est, x_new, x_old) -> float:
         """max over J and the closure unknowns L of the volume-weighted RMS of ``est``
         relative to the field's size: its largest value in the two states, at least the
@@ -480,7 +477,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     if stepping is None:      # a grid given by keyword asks for the geometric grid
         explicit = n_steps is not None or growth_rate is not None
         stepping = "geometric" if explicit else num.stepping
-    if stepping not in ("adaptive", "geometric"):
+    if stepping not in STEPPINGS:
         raise ParameterError(f"stepping = {stepping!r} is not allowed: choose 'adaptive' or "
                              "'geometric'.")
     adaptive = stepping == "adaptive"

@@ -13,6 +13,7 @@ from typing import Mapping
 from gelswell.api import simulate
 from gelswell.errors import ParameterError
 from gelswell.model import equilibrium
+from gelswell.model.parameters import STEPPINGS
 from gelswell.model.presets import PAPER_CASES, preset
 from gelswell.mpi import is_root
 from gelswell.results import SwellingResult
@@ -27,7 +28,7 @@ def resolution(quick: bool, stepping: str | None, adaptive_quick: dict,
                geometric_quick: dict) -> dict:
     """The parameter values of a paper run: ``stepping`` (None: the default, adaptive) and,
     if ``quick``, the reduced resolution of that stepping."""
-    if stepping not in (None, "adaptive", "geometric"):
+    if stepping is not None and stepping not in STEPPINGS:
         raise ParameterError(f"stepping {stepping!r} is not allowed: choose adaptive or "
                              "geometric.")
     values = {} if stepping is None else {"numerics.stepping": stepping}
