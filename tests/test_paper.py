@@ -6,6 +6,7 @@ with it in :func:`test_adaptive_steps_give_the_same_table`."""
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -201,9 +202,32 @@ def test_tf_fits_follow_the_full_model(table, paper_dir):
     assert numerical == pytest.approx(fit.fitted_stretch, rel=2e-5)
 
 
+#: rows read off the histories between their stored steps: since 0.3.0 by a cubic spline in
+#: log t (table.INTERPOLATION), 0.2.0 linearly
+INTERPOLATED = ("early_exponent:", "time_to_equilibrium:", "tf_", "radius_ratio:")
+
+
+def _cell(x) -> str:
+    """A table value as paper_table.csv writes it."""
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return ""
+    return repr(x) if isinstance(x, float) else str(x)
+
+
+def _table_0_2_0_way(paper_dir) -> dict:
+    """The table of the module's run with 0.2.0's linear interpolation between the steps."""
+    results = figures.load_cases(paper_dir)
+    cchi = figures.load_cases(paper_dir, figures.CONSTANT_CHI_CASES)
+    tf = figures.tf_fits(results, interpolation="linear")
+    rows = figures.paper_table(results, cchi, tf, interpolation="linear")
+    return {r["key"]: r for r in rows}
+
+
 def test_table_numbers_match_0_2_0(paper_dir):
     """Every number of paper_table.csv equals that of version 0.2.0 (reference file written
-    by ``gelswell paper --quick`` before the code was restructured)."""
+    by ``gelswell paper --quick`` before the code was restructured); the rows read off the
+    histories between the steps are compared as 0.2.0 computed them (linear interpolation,
+    from the saved histories) and, as the table gives them (cubic), within 1e-2."""
     import csv
     from pathlib import Path
 
@@ -215,22 +239,34 @@ def test_table_numbers_match_0_2_0(paper_dir):
             return {r["key"]: r for r in csv.DictReader(fh)}
 
     old, new = rows(ref_path), rows(paper_dir / "paper_table.csv")
+    linear = _table_0_2_0_way(paper_dir)
     # Rows read off the pressure profiles: since 0.3.0 the FEM's pore pressure is recovered from
     # equilibrium (fem/post.py) instead of the pointwise mu - mu_mix(J); at 20 h the two
     # differ by 6e-11 relative.
     from_profiles = {"pore_pressure_transient_abs:membrane-2.24MPa": 1e-8}
     assert set(old) <= set(new), sorted(set(old) - set(new))
+    n_interpolated = 0
     for key, r in old.items():
+        cubic = new[key]
+        if key.startswith(INTERPOLATED) and r["computed"] not in ("", "nan"):
+            # --quick's 120 geometric steps are long late in the run: the two interpolations
+            # differ there by up to 5.6e-3 (times to 95 %) and 1.8 % (the Tanaka-Fillmore
+            # fits); docs/paper.md has the default resolution's differences
+            tol = 3e-2 if key.startswith("tf_") else 1e-2
+            assert float(cubic["computed"]) == pytest.approx(float(r["computed"]), rel=tol), key
+            # the history files keep 17 digits: 0.2.0's numbers from them as it computed them
+            cubic = {c: _cell(linear[key][c]) for c in ("paper", "computed", "rel_diff")}
+            n_interpolated += 1
         for col in ("paper", "computed", "rel_diff"):
             if r[col] in ("", "nan"):
-                assert new[key][col] == r[col], (key, col)
+                assert cubic[col] in ("", "nan"), (key, col)
                 continue
             rel = 1e-12 if col == "paper" else from_profiles.get(key, reference_rtol())
             if key.startswith("tf_") and reference_rtol() > 1e-12:
                 # least-squares fits of the Tanaka-Fillmore model amplify round-off (serial
                 # against mpirun -n 2 they differ by 2.3e-8 too): another dolfinx, 1e-7
                 rel = 1e-7
-            x, x_ref = float(new[key][col]), float(r[col])
+            x, x_ref = float(cubic[col]), float(r[col])
             if col == "rel_diff":
                 # (computed - paper) / |paper|: a relative change rel of the computed value
                 # moves it by rel (1 + rel_diff) in absolute terms
@@ -240,3 +276,64 @@ def test_table_numbers_match_0_2_0(paper_dir):
                 # distance to its root, ~1e-9): another dolfinx moves them by ~1e-13 absolute
                 tiny = 1e-10 if reference_rtol() > 1e-12 else 1e-300
                 assert x == pytest.approx(x_ref, rel=rel, abs=tiny), (key, col)
+    assert n_interpolated >= 12
+
+
+# ------------------------------------------------- reading between the stored steps ----
+def _cubic_in_log_time():
+    """A SwellingResult whose stretch is a cubic polynomial of log t at irregular times
+    (t = 0 included), and the polynomial."""
+    import numpy as np
+
+    from gelswell.results import SwellingResult
+    rng = np.random.default_rng(3)
+    t = np.concatenate([[0.0], np.sort(np.exp(rng.uniform(np.log(1e-3), np.log(1e3), 40)))])
+
+    def lam(time):
+        x = np.log(time)
+        return 2.0 + 0.1 * x + 1e-3 * x**3
+    stretch = np.concatenate([[lam(1e-3) - 0.05], lam(t[1:])])
+    z = np.zeros_like(t)
+    res = SwellingResult(tau=t, time_s=t, series=dict(stretch=stretch, surface_stress_Pa=z,
+                                                      water_uptake=z, flux_integral=z))
+    return res, lam, t
+
+
+def test_cubic_interpolation_is_exact_for_a_cubic_in_log_time():
+    """The table's interpolation (a not-a-knot spline in log t) reproduces a cubic of log t
+    between irregular steps to round-off, where linear interpolation is off; the time to a
+    fraction is the polynomial's own crossing."""
+    import numpy as np
+    from scipy.optimize import brentq
+    res, lam, t = _cubic_in_log_time()
+    q = np.exp(np.linspace(np.log(t[1]) + 1e-3, np.log(t[-1]) - 1e-3, 200))
+    assert np.max(np.abs(res.stretch_at(q, "cubic") - lam(q))) < 1e-12
+    assert np.max(np.abs(res.stretch_at(q) - lam(q))) > 1e-4          # linear
+    final = float(lam(t[-1])) + 0.1
+    lam0 = res.stretch[0]
+    for frac in (0.3, 0.6, 0.95):
+        target = lam0 + frac * (final - lam0)
+        exact = brentq(lambda s: lam(s) - target, t[1], t[-1], xtol=1e-14, rtol=1e-14)
+        assert res.time_to_fraction(frac, final, "cubic") == pytest.approx(exact, rel=1e-10)
+
+
+def test_figures_drawn_in_the_background_equal_those_drawn_here(paper_dir, tmp_path):
+    """A figure the background process draws is the one this process draws, pixel for
+    pixel; an error in the drawing reaches the caller."""
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    from gelswell.studies.drawing import Drawer
+    results = figures.load_cases(paper_dir)
+    (tmp_path / "bg").mkdir()
+    (tmp_path / "here").mkdir()
+    with Drawer(background=True) as bg, Drawer(background=False) as here:
+        a = bg.submit(figures.fig6, results, tmp_path / "bg")
+        b = here.submit(figures.fig6, results, tmp_path / "here")
+        failed = bg.submit(math.sqrt, -1.0)
+        with pytest.raises(ValueError):
+            failed.result()
+        pa, pb = a.result(), b.result()
+    assert [p.name for p in pa] == [p.name for p in pb]
+    png = [p for p in pa if p.suffix == ".png"][0]
+    assert np.array_equal(mpimg.imread(png), mpimg.imread(tmp_path / "here" / png.name))

@@ -134,15 +134,50 @@ class SwellingResult:
     def final_stretch(self) -> float:
         return float(self.stretch[-1])
 
-    def stretch_at(self, time_s) -> np.ndarray:
-        """Surface stretch interpolated (linearly) at physical times."""
-        return np.interp(time_s, self.time_s, self.stretch)
+    def series_at(self, name: str, time_s, interpolation: str = "linear") -> np.ndarray:
+        """The series ``name`` at physical times: ``"linear"`` interpolation between the stored
+        times, or ``"cubic"``: a cubic spline in log(t) through the stored values (linear
+        between t = 0 and the first stored time after it), which follows the stored steps'
+        solution to a few 1e-6 where linear interpolation between steps far apart is off by
+        1e-4-1e-3 (adaptive steps are sparse late in a run); times outside the run take the
+        end values."""
+        values = self.series[name]
+        t = np.asarray(time_s, dtype=float)
+        if interpolation == "linear":
+            return np.interp(t, self.time_s, values)
+        spline, t_min = self._spline(name)
+        out = np.interp(t, self.time_s, values)
+        inside = (t > t_min) & (t < self.time_s[-1])
+        if spline is not None and np.any(inside):
+            out = np.where(inside, spline(np.log(np.where(inside, t, 1.0))), out)
+        return out
 
-    def time_to_fraction(self, fraction: float, final: float | None = None) -> float:
+    def _spline(self, name: str):
+        """(spline of ``name`` in log t over the stored t > 0, its first time), cached."""
+        cache = self.__dict__.setdefault("_splines", {})
+        if name not in cache:
+            from scipy.interpolate import CubicSpline
+            t = np.asarray(self.time_s, dtype=float)
+            v = self.series[name]
+            keep = t > 0
+            keep[:-1] &= np.diff(t) > 0          # a repeated time: its last value
+            if keep.sum() < 4:
+                cache[name] = (None, np.inf)
+            else:
+                cache[name] = (CubicSpline(np.log(t[keep]), v[keep]), float(t[keep][0]))
+        return cache[name]
+
+    def stretch_at(self, time_s, interpolation: str = "linear") -> np.ndarray:
+        """Surface stretch interpolated at physical times (:meth:`series_at`)."""
+        return self.series_at("stretch", time_s, interpolation)
+
+    def time_to_fraction(self, fraction: float, final: float | None = None,
+                         interpolation: str = "linear") -> float:
         """First time (s) at which the surface stretch has made ``fraction`` of its change from
         the initial value to ``final`` (default: the equilibrium stretch, or the last computed
-        stretch when no equilibrium is known); linear interpolation between stored times;
-        NaN if the run ended before."""
+        stretch when no equilibrium is known); between the stored times by ``interpolation``
+        (:meth:`series_at`: the root of the cubic spline in the interval of the first stored
+        crossing); NaN if the run ended before."""
         lam = np.asarray(self.stretch)
         if final is None:
             final = self.equilibrium_stretch if math.isfinite(self.equilibrium_stretch) else lam[-1]
@@ -158,7 +193,15 @@ class SwellingResult:
             return float(self.time_s[0])
         t0, t1 = self.time_s[i - 1], self.time_s[i]
         p0, p1 = progress[i - 1], progress[i]
-        return float(t0 + (fraction - p0) * (t1 - t0) / (p1 - p0))
+        linear = float(t0 + (fraction - p0) * (t1 - t0) / (p1 - p0))
+        spline, t_min = self._spline("stretch") if interpolation == "cubic" else (None, 0)
+        if spline is None or t0 < t_min or t1 <= t0:
+            return linear
+        from scipy.optimize import brentq
+        target = lam[0] + fraction * change
+        x = brentq(lambda z: float(spline(z)) - target, math.log(t0), math.log(t1),
+                   xtol=1e-14, rtol=1e-13)
+        return float(math.exp(x))
 
     def summary(self) -> dict[str, Any]:
         out = {

@@ -169,7 +169,8 @@ def _fig7_bases(quick: bool, stepping: str | None = None) -> dict[str, Parameter
 
 
 def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
-               jobs: int = 1, comm=None, stepping: str | None = None) -> dict:
+               jobs: int = 1, comm=None, stepping: str | None = None,
+               drawer=None) -> dict:
     """The paper's Fig. 7: run the kinetics sweeps (FEM, tau up to :data:`FIG7_TAU_END`),
     the dense equilibrium sweeps and the power-law fits; draw ``out/fig7.png`` and
     ``out/fig7.pdf``; the sweeps' csv files go to ``out/fig7/``.
@@ -180,7 +181,9 @@ def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
     table).  ``quick``: fewer
     kinetics cases and a looser numerics.time_tol (120 steps with ``stepping`` geometric).
     Under mpirun the cases are split across the ranks
-    (``jobs`` is then ignored); only rank 0 draws and gets paths and rows."""
+    (``jobs`` is then ignored); only rank 0 draws and gets paths and rows.  With a
+    :class:`gelswell.studies.drawing.Drawer` the figure is handed to it: ``paths`` is then
+    empty and ``figure`` the drawer's handle (``figure.result()``: the paths)."""
     from mpi4py import MPI
     comm = comm or MPI.COMM_WORLD
     root = comm.rank == 0
@@ -212,14 +215,18 @@ def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
     check = _transient_vs_roots(kin)
     check["n_runs"] = len({t.digest for t in tasks})
     rows = _fig7_table(fits, eq, ranges, check)
-    figs = draw_fig7(out, kin, eq, fits, ranges, quick)
+    if drawer is None:
+        figs, handle = draw_fig7(out, kin, eq, fits, ranges, quick), {}
+    else:
+        figs, handle = [], dict(figure=drawer.submit(draw_fig7, out, kin, eq, fits, ranges,
+                                                     quick))
     if progress:
         print(f"fig7: {check['n_ok']} kinetics curves ({check['n_runs']} distinct runs, "
               f"{check['n_failed']} failed), exponents lambda ~ G_m^{fits['k_stretch']:.4f}, "
               f"|sigma_r| ~ G_m^{fits['k_stress']:.4f}; {time.perf_counter() - t0:.1f} s",
               flush=True)
     return dict(paths=figs, csv_paths=paths, rows=rows, exponents=fits,
-                max_transient_rel_diff=check["worst"])
+                max_transient_rel_diff=check["worst"], **handle)
 
 
 # ------------------------------------------------------------------ the table ----

@@ -14,6 +14,7 @@ from typing import Mapping
 
 from gelswell.mpi import is_root
 from gelswell.results import SwellingResult
+from gelswell.studies.drawing import Drawer
 from gelswell.studies.paper.cases import CONSTANT_CHI_CASES, run_cases
 from gelswell.studies.paper.kinetics import fig6, fig8
 from gelswell.studies.paper.profiles import fig3, fig4, fig5
@@ -38,25 +39,34 @@ def make_figures(results: Mapping[str, SwellingResult], out: str | Path) -> list
 
 def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
                progress: bool = True, fig7: bool = True, jobs: int = 1,
-               stepping: str | None = None) -> dict:
+               stepping: str | None = None, background: bool | None = None) -> dict:
     """Run the three cases and their constant-chi variants, save them, fit the TF model, run
     the parametric study (``fig7``), draw the figures, write the table.
 
-    Returns ``results``, ``constant_chi`` (the runs), ``tf`` (the fits) and ``paths`` (the
-    files written; figures and table on the root rank only)."""
+    Figs. 3-6 and 7 are drawn in a second process while the next runs compute
+    (``background``; None: when there is more than one CPU and no mpirun,
+    :class:`gelswell.studies.drawing.Drawer`).  Returns ``results``, ``constant_chi`` (the
+    runs), ``tf`` (the fits) and ``paths`` (the files written; figures and table on the root
+    rank only)."""
     out = Path(out)
-    results = run_cases(out, quick=quick, progress=progress, stepping=stepping)
-    cchi = run_cases(out, quick=quick, progress=progress, cases=CONSTANT_CHI_CASES,
-                     stepping=stepping)
-    paths, extra = [], []
-    if fig7:
-        from gelswell.studies.paper.fig7 import paper_fig7
-        made7 = paper_fig7(out, quick=quick, progress=progress, jobs=jobs, stepping=stepping)
-        paths += list(made7.get("paths", []))
-        extra = list(made7.get("rows", []))
-    tf = {}
-    if is_root():
-        tf = tf_fits(results)
-        paths = make_figures(results, out) + paths + fig8(results, cchi, tf, out)
-        paths += list(write_table(paper_table(results, cchi, tf, extra), out))
+    root = is_root()
+    with Drawer(background) as drawer:
+        results = run_cases(out, quick=quick, progress=progress, stepping=stepping)
+        figs36 = drawer.submit(make_figures, results, out) if root else None
+        cchi = run_cases(out, quick=quick, progress=progress, cases=CONSTANT_CHI_CASES,
+                         stepping=stepping)
+        made7 = {}
+        if fig7:
+            from gelswell.studies.paper.fig7 import paper_fig7
+            made7 = paper_fig7(out, quick=quick, progress=progress, jobs=jobs,
+                               stepping=stepping, drawer=drawer)
+        tf, paths = {}, []
+        if root:
+            tf = tf_fits(results)
+            paths8 = fig8(results, cchi, tf, out)
+            table = write_table(paper_table(results, cchi, tf, list(made7.get("rows", []))),
+                                out)
+            paths = (figs36.result() + list(made7.get("paths", []))
+                     + (made7["figure"].result() if "figure" in made7 else [])
+                     + paths8 + list(table))
     return dict(results=results, constant_chi=cchi, tf=tf, paths=paths)

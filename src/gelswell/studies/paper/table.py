@@ -41,16 +41,30 @@ EQ_FRACTION = 0.95
 #: lambda - 1 reaches FIT_END_FRACTION of the equilibrium strain lambda_eq - 1.
 FIT_START_FACTOR = 10.0
 FIT_END_FRACTION = 0.3
+#: the early-time fit's log-spaced times in its window
+FIT_POINTS = 64
 FIT_WINDOW_TEXT = (f"early-time window: from the first time at which lambda-1 exceeds "
                    f"{FIT_START_FACTOR:g}x its initial value to the first time at which it "
                    f"reaches {FIT_END_FRACTION:.0%} of lambda_eq-1; least squares of "
-                   f"log(lambda-1) against log(t)")
+                   f"log(lambda-1) against log(t) at {FIT_POINTS} log-spaced times (the "
+                   "history's cubic spline in log t)")
+#: How the table reads a history between its stored steps: ``"cubic"`` (a spline in log t,
+#: :meth:`gelswell.results.SwellingResult.series_at`), so that its numbers are properties of
+#: the solution and not of where the steps fell (adaptive steps are sparser); version 0.2.0
+#: interpolated linearly (``"linear"``; docs/paper.md gives the differences).
+INTERPOLATION = "cubic"
 TABLE_COLUMNS = ("key", "quantity", "case", "unit", "paper", "computed", "rel_diff", "comment")
 
 
-def power_law_fit(res: SwellingResult) -> dict:
+def power_law_fit(res: SwellingResult, interpolation: str = INTERPOLATION) -> dict:
     """Early-time power law ``lambda - 1 = A t^k`` of the surface strain (window: see
-    :data:`FIT_WINDOW_TEXT`).  Returns exponent, prefactor (t in h), window (h), n_points."""
+    :data:`FIT_WINDOW_TEXT`).  Returns exponent, prefactor (t in h), window (h), n_points.
+
+    ``"cubic"`` (the table's): the window's ends are the crossing times of the history's
+    cubic spline in log t (:meth:`SwellingResult.series_at`) and the fit is over
+    :data:`FIT_POINTS` log-spaced times of that spline, so that the exponent is a property of
+    the solution, not of where the steps fell; ``"linear"``: 0.2.0's fit over the stored
+    steps from the first one past the start to the first one past the end."""
     stretch = res.series["stretch"]
     t = np.asarray(res.time_h, dtype=float)
     eps = np.asarray(stretch, dtype=float) - 1.0
@@ -66,6 +80,17 @@ def power_law_fit(res: SwellingResult) -> dict:
     sel = slice(i0, i1 + 1)
     if i1 - i0 < 2 or np.any(t[sel] <= 0):
         return nan
+    if interpolation == "cubic":
+        change = lam_eq - 1.0 - eps0
+        ta, tb = (res.time_to_fraction(((FIT_START_FACTOR - 1.0) * eps0) / change, lam_eq,
+                                       "cubic"),
+                  res.time_to_fraction((FIT_END_FRACTION * (lam_eq - 1.0) - eps0) / change,
+                                       lam_eq, "cubic"))
+        th = np.geomspace(ta, tb, FIT_POINTS) / 3600.0
+        ef = res.stretch_at(th * 3600.0, "cubic") - 1.0
+        k, logA = np.polyfit(np.log(th), np.log(ef), 1)
+        return dict(exponent=float(k), prefactor=float(np.exp(logA)), t_start_h=ta / 3600.0,
+                    t_end_h=tb / 3600.0, n_points=FIT_POINTS)
     k, logA = np.polyfit(np.log(t[sel]), np.log(eps[sel]), 1)
     return dict(exponent=float(k), prefactor=float(np.exp(logA)), t_start_h=float(t[i0]),
                 t_end_h=float(t[i1]), n_points=i1 - i0 + 1)
@@ -74,18 +99,21 @@ def power_law_fit(res: SwellingResult) -> dict:
 # ------------------------------------------------------------------------ rows ----
 def paper_table(results: Mapping[str, SwellingResult],
                 constant_chi: Mapping[str, SwellingResult] | None = None,
-                tf: Mapping | None = None, extra_rows=()) -> list[dict]:
+                tf: Mapping | None = None, extra_rows=(),
+                interpolation: str = INTERPOLATION) -> list[dict]:
     """Rows ``key, quantity, case, unit, paper, computed, rel_diff, comment``.
 
     ``results``: the paper's cases; ``constant_chi``: their constant-chi variants (keys of
     :data:`gelswell.studies.paper.cases.CONSTANT_CHI_CASES`); ``tf``: the
     :func:`gelswell.studies.paper.tf.tf_fits` of ``results``; ``extra_rows``: rows made
-    elsewhere (Fig. 7), appended as they are."""
+    elsewhere (Fig. 7), appended as they are.  ``interpolation``: how the rows read off a
+    history between its stored steps (times to 95 %, early exponents, radius ratios;
+    :data:`INTERPOLATION`)."""
     eq = equilibria(results)
     rows = (stretch_rows(results, eq) + fluid_fraction_rows(results, eq)
             + diffusivity_rows(results, eq) + constrained_rows(results, eq)
-            + time_to_equilibrium_rows(results) + exponent_rows(results)
-            + radius_ratio_rows(results))
+            + time_to_equilibrium_rows(results, interpolation)
+            + exponent_rows(results, interpolation) + radius_ratio_rows(results, interpolation))
     if constant_chi:
         rows += constant_chi_rows(results, constant_chi)
     if tf:
@@ -168,26 +196,29 @@ def constrained_rows(results: Mapping[str, SwellingResult], eq: Mapping) -> list
     return rows
 
 
-def time_to_equilibrium_rows(results: Mapping[str, SwellingResult]) -> list[dict]:
+def time_to_equilibrium_rows(results: Mapping[str, SwellingResult],
+                             interpolation: str = INTERPOLATION) -> list[dict]:
     """Time to :data:`EQ_FRACTION` of the stretch change."""
     rows = []
     for name, res in results.items():
-        t95 = res.time_to_fraction(EQ_FRACTION)
+        t95 = res.time_to_fraction(EQ_FRACTION, interpolation=interpolation)
         rows.append(table_row(
             f"time_to_equilibrium:{name}",
             f"time to {EQ_FRACTION:.0%} of the equilibrium stretch change", name, "h",
             PAPER_TIME_TO_EQUILIBRIUM_H.get(name),
             t95 / 3600.0 if math.isfinite(t95) else math.nan,
             "paper: 'about' (read off Fig. 6a by eye, no definition given); ours: first t "
-            f"with (lambda-lambda0)/(lambda_eq-lambda0) >= {EQ_FRACTION}"))
+            f"with (lambda-lambda0)/(lambda_eq-lambda0) >= {EQ_FRACTION} ({interpolation} "
+            "interpolation between the stored steps)"))
     return rows
 
 
-def exponent_rows(results: Mapping[str, SwellingResult]) -> list[dict]:
+def exponent_rows(results: Mapping[str, SwellingResult],
+                  interpolation: str = INTERPOLATION) -> list[dict]:
     """The early-time exponents of :func:`power_law_fit`."""
     rows = []
     for name, res in results.items():
-        fit = power_law_fit(res)
+        fit = power_law_fit(res, interpolation)
         rows.append(table_row(
             f"early_exponent:{name}", "early-time exponent of lambda - 1 ~ t^k", name, "-",
             0.5, fit["exponent"],
@@ -196,7 +227,8 @@ def exponent_rows(results: Mapping[str, SwellingResult]) -> list[dict]:
     return rows
 
 
-def radius_ratio_rows(results: Mapping[str, SwellingResult]) -> list[dict]:
+def radius_ratio_rows(results: Mapping[str, SwellingResult],
+                      interpolation: str = INTERPOLATION) -> list[dict]:
     """Free over 2.24 MPa radius at :data:`RATIO_TIMES_H`."""
     c = CONSTRAINED_CASE
     if "free" not in results or c not in results:
@@ -204,7 +236,8 @@ def radius_ratio_rows(results: Mapping[str, SwellingResult]) -> list[dict]:
     free, con = results["free"], results[c]
     rows = []
     for th in RATIO_TIMES_H:
-        ratio = float(free.stretch_at(th * 3600.0) / con.stretch_at(th * 3600.0))
+        ratio = float(free.stretch_at(th * 3600.0, interpolation)
+                      / con.stretch_at(th * 3600.0, interpolation))
         rows.append(table_row(
             f"radius_ratio:{th:g}h", f"radius ratio free / 2.24 MPa at {th:g} h",
             "free/membrane-2.24MPa", "-", 2.0, ratio,

@@ -16,6 +16,7 @@ from gelswell.errors import ParameterError
 from gelswell.reduced.tanaka_fillmore import fit_n_modes, surface_modes
 from gelswell.results import SwellingResult
 from gelswell.studies.paper.cases import dry_radius
+from gelswell.studies.paper.table import INTERPOLATION
 from gelswell.studies.tf_fit import fit_tf
 
 #: The TF model is fitted at this many equally spaced times over the run (including t = 0),
@@ -28,13 +29,15 @@ TF_FINAL_RADIUS = "root"
 
 
 def tf_fit(res: SwellingResult, *, final_radius: str = TF_FINAL_RADIUS,
-           n_points: int = TF_FIT_POINTS):
+           n_points: int = TF_FIT_POINTS, interpolation: str = INTERPOLATION):
     """Fit the Tanaka-Fillmore model (``fit_tf``) to a surface history.
 
     As in the paper (section 7.2) the initial and final radii are given: the initial radius is
     the computed one at t = 0 (``a_dry lambda(0)``, lambda(0) = J0^(1/3)), the final one the
     equilibrium root (``final_radius="root"``) or the last computed radius (``"last"``).
-    The history is sampled at ``n_points`` equally spaced times (t = 0 included), like a
+    The history is sampled at ``n_points`` equally spaced times (t = 0 included; by
+    ``interpolation`` between the stored steps, :meth:`SwellingResult.series_at`: the cubic
+    spline in log t, or 0.2.0's ``"linear"``), like a
     measured curve; residuals are relative (log).  A membrane case fits ``D`` and the
     membrane number ``E_m/K``; a free case ``D`` alone.  Lengths in m, ``D`` in m^2/s (the
     TF ``D`` lives on the final-size sphere: it is not the nonlinear ``D(J)``).
@@ -47,7 +50,7 @@ def tf_fit(res: SwellingResult, *, final_radius: str = TF_FINAL_RADIUS,
     lam_f = (res.equilibrium_stretch if final_radius == "root"
              and math.isfinite(res.equilibrium_stretch) else float(stretch[-1]))
     t = np.linspace(0.0, float(res.time_s[-1]), n_points)
-    lam = res.stretch_at(t)
+    lam = res.stretch_at(t, interpolation)
     constrained = res.parameters.get("membrane.law", "none") != "none"
     return fit_tf(t, lam / lam0, initial_radius=a_dry * lam0,
                   final_radius=a_dry * lam_f, constrained=constrained)
