@@ -337,3 +337,27 @@ def test_figures_drawn_in_the_background_equal_those_drawn_here(paper_dir, tmp_p
     assert [p.name for p in pa] == [p.name for p in pb]
     png = [p for p in pa if p.suffix == ".png"][0]
     assert np.array_equal(mpimg.imread(png), mpimg.imread(tmp_path / "here" / png.name))
+
+
+def _dies_unless_in(parent_pid, path):
+    """A figure whose drawing process dies (killed, out of memory) unless it is drawn in the
+    process ``parent_pid``, where it writes ``path``."""
+    import os
+    import signal
+    if os.getpid() != parent_pid:
+        os.kill(os.getpid(), signal.SIGKILL)
+    path.write_text("drawn")
+    return [path]
+
+
+def test_a_drawing_process_that_dies_leaves_the_figure_to_this_one(tmp_path):
+    import os
+
+    from gelswell.studies.drawing import Drawer
+    with Drawer(background=True) as d:
+        h = d.submit(_dies_unless_in, os.getpid(), tmp_path / "fig.png")
+        assert h.result() == [tmp_path / "fig.png"]
+        # and the next figure too, the process being gone
+        assert d.submit(_dies_unless_in, os.getpid(), tmp_path / "b.png").result() == [
+            tmp_path / "b.png"]
+    assert (tmp_path / "fig.png").read_text() == "drawn"

@@ -31,6 +31,22 @@ class _Done:
         return self._value
 
 
+class _Pending:
+    """The handle of a figure given to the drawing process; if that process died (killed,
+    out of memory), the figure is drawn here instead."""
+
+    def __init__(self, future, call):
+        self._future, self._call = future, call
+
+    def result(self):
+        from concurrent.futures.process import BrokenProcessPool
+        try:
+            return self._future.result()
+        except BrokenProcessPool:
+            fn, args, kwargs = self._call
+            return fn(*args, **kwargs)
+
+
 def background_possible() -> bool:
     """A second process helps: more than one CPU and a serial run (under mpirun every rank
     is already busy and only rank 0 draws)."""
@@ -43,7 +59,7 @@ class Drawer:
 
     ``fn`` must be a module-level function (it is sent to the drawing process by name) and
     its arguments picklable.  ``background=None`` chooses it when :func:`background_possible`.
-    If the drawing process cannot start, figures are drawn inline."""
+    If the drawing process cannot start or dies, figures are drawn inline."""
 
     def __init__(self, background: bool | None = None):
         self.background = background_possible() if background is None else bool(background)
@@ -72,7 +88,14 @@ class Drawer:
         pool = self._executor()
         if pool is None:
             return _Done(fn(*args, **kwargs))
-        return pool.submit(_draw, fn, tuple(plotting.FORMATS), args, kwargs)
+        from concurrent.futures.process import BrokenProcessPool
+        try:
+            future = pool.submit(_draw, fn, tuple(plotting.FORMATS), args, kwargs)
+        except BrokenProcessPool:       # it died drawing an earlier figure
+            self.close(wait=False)
+            self.background = False
+            return _Done(fn(*args, **kwargs))
+        return _Pending(future, (fn, args, kwargs))
 
     def close(self, wait: bool = True) -> None:
         """Wait for the figures (``wait``) or drop the ones not started; stop the process."""
