@@ -112,3 +112,21 @@ def test_parameters_the_stepping_would_ignore_are_refused():
             preset("free").with_values({"numerics.time_tol": bad})
     with pytest.raises(ParameterError, match="stepping"):
         preset("free").with_values({"numerics.stepping": "bdf"})
+
+
+@pytest.mark.parametrize("name", ["free", "membrane-2.24MPa"])
+def test_newton_accepted_early_gives_the_results_of_newton_to_round_off(name, monkeypatch):
+    """Adaptive FEM steps accept a Newton iterate once its estimated error is 1e-2 of the
+    step's tolerance (fem/snes.py AdaptiveNewtonTest): against the same runs with Newton to
+    the residual tolerance, the stretch at 0.5-15 h moves by less than 2e-6 (measured:
+    1-3e-7), a thirtieth of the run's time error (about 7e-5, docs/performance.md), with
+    fewer Newton iterations."""
+    import gelswell.fem.snes as fem_snes
+    early = simulate(preset(name), solver="fem", hours=15, xdmf=False)
+    monkeypatch.setattr(fem_snes, "ACCEPT_ERROR_FRACTION", 0.0)
+    full = simulate(preset(name), solver="fem", hours=15, xdmf=False)
+    assert full.stats["newton_accepted_early"] == 0
+    assert early.stats["newton_accepted_early"] > 0.3 * early.stats["steps"]
+    assert early.stats["newton_iterations"] < 0.8 * full.stats["newton_iterations"]
+    T = HOURS * 3600
+    assert np.max(np.abs(early.stretch_at(T) / full.stretch_at(T) - 1)) < 2e-6

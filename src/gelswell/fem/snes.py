@@ -105,6 +105,67 @@ class DomainGuard:
             y.scale(alpha)
 
 
+#: adaptive steps: a Newton iterate is accepted once the residual has fallen this much below
+#: the step's initial one ...
+ACCEPT_RESIDUAL_DROP = 1e-3
+#: ... and the error left in it, estimated as the last update times the last residual
+#: ratio (Newton's quadratic convergence), is below this fraction of the step's error
+#: tolerance (AdaptiveNewtonTest)
+ACCEPT_ERROR_FRACTION = 1e-2
+
+
+class AdaptiveNewtonTest:
+    """SNES convergence test of adaptive steps: PETSc's default test (residual below
+    ``snes_atol`` or ``snes_rtol`` times the initial one, ``snes_max_it``, NaN) plus an
+    early acceptance tied to the step's error tolerance.
+
+    After Newton update k the iterate's remaining error is about ||y_k|| f_k / f_(k-1)
+    (f the residual norms: the next update is the current one scaled by the residual's
+    drop).  The iterate is accepted (CONVERGED_SNORM_RELATIVE) when that estimate, measured
+    in the norm of the time-error control (``norm(y, x)``, relative to the step's share of
+    ``numerics.time_tol``), is below :data:`ACCEPT_ERROR_FRACTION`, the residual has fallen
+    by :data:`ACCEPT_RESIDUAL_DROP` (so that the fields the norm does not measure have
+    converged too) and the domain guard did not shorten the update.  A late 1-D step then
+    takes one Newton iteration instead of two; the stretch at the output times moves by
+    1-3e-7, a few thousandths of the time error (tests/test_stepping.py, docs/fem.md)."""
+
+    def __init__(self, numerics, guard):
+        self.atol, self.rtol, self.max_it = (numerics.snes_atol, numerics.snes_rtol,
+                                             numerics.snes_max_it)
+        self.guard = guard
+        self.norm = None           # set for each step: norm(update, iterate) / tolerance
+        self.accepted_early = 0
+        self._f = []
+        self._halvings = 0
+
+    def __call__(self, snes, it, norms):
+        R = PETSc.SNES.ConvergedReason
+        _, _, fnorm = norms
+        if not np.isfinite(fnorm):
+            return R.DIVERGED_FNORM_NAN
+        if it == 0:
+            self._f = [fnorm]
+            self._halvings = self.guard.halvings
+            return R.CONVERGED_FNORM_ABS if fnorm < self.atol else R.CONVERGED_ITERATING
+        f0, f_prev = self._f[0], self._f[-1]
+        self._f.append(fnorm)
+        if fnorm < self.atol:
+            return R.CONVERGED_FNORM_ABS
+        if fnorm < self.rtol * f0:
+            return R.CONVERGED_FNORM_RELATIVE
+        shortened = self.guard.halvings != self._halvings
+        self._halvings = self.guard.halvings
+        if (self.norm is not None and not shortened and fnorm <= ACCEPT_RESIDUAL_DROP * f0
+                and fnorm < f_prev):
+            left = self.norm(snes.getSolutionUpdate().array, snes.getSolution().array)
+            if left * (fnorm / f_prev) <= ACCEPT_ERROR_FRACTION:
+                self.accepted_early += 1
+                return R.CONVERGED_SNORM_RELATIVE
+        if it >= self.max_it:
+            return R.DIVERGED_MAX_IT
+        return R.CONVERGED_ITERATING
+
+
 def set_default_options(prefix: str, defaults: dict, overrides: dict | None):
     """Put ``defaults`` into PETSc's options database unless already set, then ``overrides``;
     returns a function that takes both out again (restoring what was there before), so that

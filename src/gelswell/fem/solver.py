@@ -24,6 +24,7 @@ from gelswell.fem.post_mesh import MeshPost
 from gelswell.fem.problem import initial_state, setup
 from gelswell.fem.snes import (
     OPTIONS_PREFIX,
+    AdaptiveNewtonTest,
     continuation_solve,
     create_snes,
     petsc_error_sentence,
@@ -79,6 +80,10 @@ class FemRun:
         self.u_size = abs(eq.stretch - 1.0)
         self.run = RunRecorder(params, "fem", seconds_per_tau, eq.stretch, self.prob.geom)
         self.adaptive = self.num.stepping == "adaptive"
+        self.newton_test = None
+        if self.adaptive:
+            self.newton_test = AdaptiveNewtonTest(self.num, self.guard)
+            self.snes.setConvergenceTest(self.newton_test)
         self.tau_end = float(tau_end)
         self.grid = (np.array([0.0, self.num.first_step, tau_end]) if self.adaptive
                      else time_grid(tau_end, self.num.n_steps, self.num.first_step))
@@ -171,6 +176,8 @@ class FemRun:
         res = self.run.result(self.post.coord, complete, message, dict(
             self.stats, wall_s=_time.perf_counter() - self.wall0,
             newton_step_halvings=self.guard.halvings,
+            **({} if self.newton_test is None
+               else {"newton_accepted_early": self.newton_test.accepted_early}),
             flux_integral_pointwise=self.flux_pointwise, mpi_size=self.comm.size))
         res.warnings.extend(self.late_warnings)
         if self.on_mesh:
@@ -209,6 +216,10 @@ class FemRun:
         prob = self.prob
         prob.dt.value = dt
         prob.theta.value = 1.0 if self.damped_from is not None else th
+        if self.newton_test is not None:
+            tol = self.num.time_tol * dt / (tau + dt)     # as stepping.march_adaptive's
+            w_n = prob.w_n.x.array
+            self.newton_test.norm = lambda y, x: self.error_norm(y, x, w_n) / tol
         target = self.bath_value(tau + dt)
         starts = [prob.w_n.x.array]
         if guess is not None and self._usable(guess):
