@@ -5,6 +5,10 @@ independently of ``gelswell.model.constitutive``: the tests compare the library 
 """
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -12,6 +16,44 @@ import pytest
 
 from gelswell.model import constitutive as cl
 from gelswell.model.presets import preset
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+# ------------------------------------------------------- processes, as a user runs them ----
+def fresh_env(src: bool = True, **extra) -> dict:
+    """The environment of a fresh process: this one's, without the MPI launcher's variables
+    (a process a test starts under mpirun is a new MPI job), with ``src`` on the path
+    (else the installed package)."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
+    if src:
+        env["PYTHONPATH"] = str(ROOT / "src")
+    env.update(extra)
+    return env
+
+
+def run_process(args, *, timeout: float = 120, env=None, cwd=None, mpi: int = 0):
+    """``python ARGS`` (under ``mpirun -n MPI`` if given) in a fresh process; its
+    CompletedProcess (text output)."""
+    cmd = [sys.executable, *map(str, args)]
+    if mpi:
+        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-n", str(mpi), *cmd]
+    return subprocess.run(cmd, env=env or fresh_env(), cwd=cwd, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def gelswell_process(*args, **kwargs):
+    """``gelswell ARGS`` as a user runs it (:func:`run_process`)."""
+    return run_process(["-m", "gelswell", *args], **kwargs)
+
+
+def one_sentence(err: str) -> str:
+    """The one line of an error message (no traceback, a full sentence)."""
+    assert "Traceback" not in err, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert lines[0].rstrip().endswith((".", ")")), err
+    return lines[0]
 
 
 # ------------------------------------------------------------------ references ----

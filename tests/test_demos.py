@@ -2,28 +2,19 @@
 from __future__ import annotations
 
 import json
-import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from conftest import fresh_env, run_process
 
 ROOT = Path(__file__).resolve().parent.parent
 DEMOS = ROOT / "demos"
 
 
 def run(args, cwd, mpi: int = 0, timeout: float = 600):
-    cmd = [sys.executable, *map(str, args)]
-    if mpi:
-        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-n", str(mpi), *cmd]
-    env = dict(os.environ)
-    for k in list(env):   # a demo started by a test under mpirun is a fresh MPI job
-        if k.startswith(("OMPI_", "PMIX_", "PMI_")):
-            env.pop(k)
-    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True,
-                          timeout=timeout)
+    # a fresh process as a user starts it (the installed package)
+    proc = run_process(args, cwd=cwd, env=fresh_env(src=False), mpi=mpi, timeout=timeout)
     assert proc.returncode == 0, proc.stderr[-2000:]
     return proc.stdout
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import fresh_env, gelswell_process, one_sentence
 
 from gelswell.model import equilibrium
 from gelswell.model.presets import preset
@@ -29,33 +30,14 @@ UNDER_MPI = int(os.environ.get("OMPI_COMM_WORLD_SIZE", "1")) > 1
 pytestmark = pytest.mark.skipif(UNDER_MPI, reason="starts its own processes and mpirun")
 
 
-def _env(**extra) -> dict:
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
-    env["PYTHONPATH"] = str(ROOT / "src")
-    env.update(extra)
-    return env
-
-
 def gelswell(*args, timeout: float = 120, env=None, cwd=None, mpi: int = 0):
-    cmd = [sys.executable, "-m", "gelswell", *map(str, args)]
-    if mpi:
-        cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-n", str(mpi), *cmd]
-    return subprocess.run(cmd, env=env or _env(), cwd=cwd, capture_output=True, text=True,
-                          timeout=timeout)
+    return gelswell_process(*args, timeout=timeout, env=env, cwd=cwd, mpi=mpi)
 
 
 def start(*args, env=None):
     return subprocess.Popen([sys.executable, "-m", "gelswell", *map(str, args)],
-                            env=env or _env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=env or fresh_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
-
-
-def one_sentence(err: str) -> str:
-    assert "Traceback" not in err, err
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1, err
-    assert lines[0].rstrip().endswith((".", ")")), err
-    return lines[0]
 
 
 def no_temporary_files(folder: Path) -> None:
@@ -130,7 +112,7 @@ def test_bad_input_is_one_sentence_and_exit_2(name, files):
 
 def test_unwritable_compiler_cache(tmp_path):
     proc = gelswell("run", "--hours", "0.1", "--out", tmp_path / "o",
-                    env=_env(XDG_CACHE_HOME="/proc"))
+                    env=fresh_env(XDG_CACHE_HOME="/proc"))
     assert proc.returncode == 2
     assert "compiler cache" in one_sentence(proc.stderr)
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import gelswell_process, one_sentence
 
 from gelswell.errors import ParameterError
 from gelswell.model import constitutive as cl
@@ -118,17 +119,12 @@ def test_homogeneous_deformation_has_the_exact_surface_invariants():
 
 # ------------------------------------------------------------------ bad input ----
 def _run(*args, timeout=120):
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
-    env["PYTHONPATH"] = str(ROOT / "src")
-    return subprocess.run([sys.executable, "-m", "gelswell", "run", "--quiet", *args],
-                          capture_output=True, text=True, timeout=timeout, env=env)
+    return gelswell_process("run", "--quiet", *args, timeout=timeout)
 
 
 def _one_sentence(proc) -> str:
     assert proc.returncode == 2, proc.stderr
-    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
-    return lines[0]
+    return one_sentence(proc.stderr)
 
 
 def _edited(tmp_path, name: str, old: str, new: str) -> Path:

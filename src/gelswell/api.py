@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from gelswell.errors import ParameterError, SolverFailure
-from gelswell.geometry.radial import CREASE_SWELLING_RATIO
+from gelswell.geometry.radial import CREASE_SWELLING_RATIO, creasing
 from gelswell.model import equilibrium, timescale
 from gelswell.model.parameters import Numerics, Parameters
 from gelswell.mpi import is_root
@@ -56,16 +56,13 @@ def _check_creasing(params: Parameters, J_inf: float) -> None:
     """A gel on a mesh that swells beyond the creasing threshold is refused: its surface
     creases, and the symmetric solution, the only one computed, is unstable there (the 2-D
     or 3-D Newton iteration fails once the mesh resolves the creases; docs/meshes.md)."""
-    ratio = J_inf / params.material.J0
-    if not params.geometry.on_mesh or ratio <= CREASE_SWELLING_RATIO:
+    words = creasing(params.geometry.on_mesh, J_inf / params.material.J0)
+    if words is None:
         return
     raise ParameterError(
-        f"geometry.shape = {params.geometry.shape!r} is refused for these parameters: the gel "
-        f"would swell J_inf/J0 = {ratio:.3g}-fold, beyond the creasing threshold of a swelling "
-        f"surface layer (about {CREASE_SWELLING_RATIO:g}), where its surface creases and the "
-        "symmetric solution gelswell computes is unstable in 2-D and 3-D; start preswollen "
-        f"(material.J0 >= {J_inf / CREASE_SWELLING_RATIO:.3g}) or use a 1-D shape "
-        "(docs/meshes.md).")
+        f"geometry.shape = {params.geometry.shape!r} is refused for these parameters: {words}; "
+        f"start preswollen (material.J0 >= {J_inf / CREASE_SWELLING_RATIO:.3g}) or use a 1-D "
+        "shape (docs/meshes.md).")
 
 
 def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: float) -> None:

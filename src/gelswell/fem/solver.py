@@ -30,7 +30,7 @@ from gelswell.fem.snes import (
     petsc_error_sentence,
     snes_parts,
 )
-from gelswell.geometry.radial import CREASE_SWELLING_RATIO
+from gelswell.geometry.radial import creasing
 from gelswell.model import equilibrium
 from gelswell.model.parameters import Parameters, from_dict
 from gelswell.results import RunRecorder, SwellingResult, outdir
@@ -335,12 +335,10 @@ class FemRun:
                    if self.on_mesh else "(numerics.n_elements).") + self._crease_hint())
 
     def _crease_hint(self) -> str:
-        if not self.on_mesh or self.swelling <= CREASE_SWELLING_RATIO:
-            return ""
-        return (f" The gel swells J_inf/J0 = {self.swelling:.3g}-fold, beyond the creasing "
-                f"threshold of a swelling surface layer (about {CREASE_SWELLING_RATIO:g}): in "
-                "2-D and 3-D its surface creases, which the symmetric solution cannot follow "
-                "(a preswollen gel, larger material.J0, stays below it; docs/meshes.md).")
+        words = creasing(self.on_mesh, self.swelling)
+        return "" if words is None else (
+            f" {words[0].upper()}{words[1:]}; a preswollen gel, larger material.J0, stays "
+            "below it (docs/meshes.md).")
 
     # ---- the run ----
     def _march(self, bar, start) -> None:

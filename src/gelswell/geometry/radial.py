@@ -268,6 +268,18 @@ class Slab(RadialShape):
 #: the lowest swelling ratio at which a bonded layer is reported to crease (docs/geometries.md)
 CREASE_SWELLING_RATIO = 2.5
 
+
+def creasing(on_mesh: bool, swelling: float) -> str | None:
+    """For a gel on a 2-D or 3-D mesh that swells ``swelling`` = J_inf/J0-fold beyond
+    :data:`CREASE_SWELLING_RATIO`: the words saying so (its surface creases, which the
+    symmetric solution cannot follow; docs/meshes.md); None otherwise (a 1-D shape has no
+    surface to crease, and a gel below the threshold keeps a smooth one)."""
+    if not on_mesh or swelling <= CREASE_SWELLING_RATIO:
+        return None
+    return (f"the gel swells J_inf/J0 = {swelling:.3g}-fold, beyond the creasing threshold of "
+            f"a swelling surface layer (about {CREASE_SWELLING_RATIO:g}), where its surface "
+            "creases and the symmetric solution gelswell computes is unstable in 2-D and 3-D")
+
 SHAPES = {"sphere": Sphere, "cylinder": Cylinder, "slab": Slab}
 
 
