@@ -2,14 +2,15 @@
 
 Run as::
 
-    .venv/bin/python demos/spheroid_bead.py [--out DIR] [--figures DIR]
+    .venv/bin/python demos/spheroid_bead.py [--out DIR] [--figures DIR] [--hours H]
 
-(default ``--out results/demos/spheroid``, ``--figures docs/figures``).  Both gels are
-axisymmetric meshes (docs/meshes.md): ``spheroid-2-axisymmetric`` is the oblate spheroid of
-aspect ratio 2 (semi-axes b = 2^(1/3) at the equator, c = 2^(-2/3) at the pole, in units of
-the dry radius a) and ``sphere-axisymmetric`` the unit sphere, of the same dry volume.  Each
-is run with the FEM solver to 15 h, one after the other; a case whose ``DIR/<case>/summary.json``
-exists is read back instead of run again.
+(default ``--out results/demos/spheroid``, ``--figures docs/figures``, ``--hours 15``; a
+shorter run, as the test suite's, draws the outlines and stresses at the times it reaches).
+Both gels are axisymmetric meshes (docs/meshes.md): ``spheroid-2-axisymmetric`` is the
+oblate spheroid of aspect ratio 2 (semi-axes b = 2^(1/3) at the equator, c = 2^(-2/3) at the
+pole, in units of the dry radius a) and ``sphere-axisymmetric`` the unit sphere, of the same
+dry volume.  Each is run with the FEM solver to 15 h, one after the other; a case whose
+``DIR/<case>/summary.json`` exists is read back instead of run again.
 
 The gels start preswollen, ``material.J0 = 2``, not at the paper's near-dry J0 = 1.02: from
 the near-dry start the swelling surface layer creases on a 2-D/3-D mesh and the run stops.
@@ -63,6 +64,16 @@ CASES = {
 ON_BATH = 1e-6
 
 
+def set_hours(hours: float) -> None:
+    """End the runs at ``hours``; the outline times beyond it are dropped."""
+    global HOURS, OUTLINE_HOURS
+    if not hours > 0:
+        raise SystemExit(f"spheroid_bead.py: --hours {hours!r} is not allowed: it must be "
+                         "positive.")
+    HOURS = hours
+    OUTLINE_HOURS = tuple(h for h in OUTLINE_HOURS if h < hours) + (hours,)
+
+
 # ---------------------------------------------------------------------- the runs ----
 def case_params(mesh: str):
     base = preset("membrane-2.24MPa").with_values({"material.J0": J0})
@@ -73,7 +84,7 @@ def output_tau(params) -> np.ndarray:
     """The solver's default profile times plus :data:`EXTRA_OUTPUT_HOURS` (tau units)."""
     tau_end, spt = end_tau(params, hours=HOURS)
     grid = time_grid(tau_end, params.numerics.n_steps, params.numerics.first_step)
-    extra = np.asarray(EXTRA_OUTPUT_HOURS) * 3600.0 / spt
+    extra = np.asarray([h for h in EXTRA_OUTPUT_HOURS if h < HOURS]) * 3600.0 / spt
     return np.unique(np.concatenate([output_times(grid, params.numerics.n_profiles), extra]))
 
 
@@ -275,7 +286,10 @@ def main() -> None:
                         help="folder of the runs, one subfolder per case (reused if there)")
     parser.add_argument("--figures", default=str(Path("docs") / "figures"),
                         help="folder of the PNG figures")
+    parser.add_argument("--hours", type=float, default=HOURS,
+                        help=f"end time of the runs (default {HOURS:g} h)")
     args = parser.parse_args()
+    set_hours(args.hours)
     out, figs = Path(args.out), Path(args.figures)
     figs.mkdir(parents=True, exist_ok=True)
     results, walls = {}, {}

@@ -71,3 +71,25 @@ def test_shapes_side_by_side(tmp_path):
     assert len(rows) == 5
     for root, at_end in rows:      # every shape has reached its exact final state
         assert float(at_end) == pytest.approx(float(root), rel=2e-4)
+
+
+def test_spheroid_bead_short(tmp_path):
+    """The oblate bead and its sphere to 0.5 h: the figures, a spheroid rounding off (aspect
+    ratio between 1 and 2) and a sphere that stays one, the axisymmetric sphere on the 1-D
+    sphere's history (docs/meshes.md: within 5e-4)."""
+    import gelswell
+    from gelswell.model.presets import preset
+    text = run([DEMOS / "spheroid_bead.py", "--hours", "0.5", "--out", tmp_path / "runs",
+                "--figures", tmp_path / "figs"], tmp_path)
+    for name in ("stretch", "outline", "stress"):
+        assert (tmp_path / "figs" / f"spheroid-{name}.png").stat().st_size > 5000
+    rows = {m[0]: [float(x) for x in m[1:]] for m in re.findall(
+        r"^\| (spheroid|sphere) \| \d+ \| [\d.]+ \| ([\d.]+) \| ([\d.]+) \| ([\d.]+) \| "
+        r"([\d.]+) \| ([\d.]+) \|", text, re.M)}
+    assert set(rows) == {"spheroid", "sphere"}, text
+    assert 1.0 < rows["spheroid"][4] < 2.0
+    assert rows["sphere"][4] == pytest.approx(1.0, abs=1e-3)
+    sphere = json.loads((tmp_path / "runs" / "sphere" / "summary.json").read_text())
+    one_d = gelswell.simulate(preset("membrane-2.24MPa").with_values({"material.J0": 2.0}),
+                              hours=0.5, xdmf=False)
+    assert sphere["final_stretch"] == pytest.approx(one_d.final_stretch, rel=5e-4)

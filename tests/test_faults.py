@@ -330,3 +330,21 @@ def test_fd_points_sets_the_fd_grid(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text())["stats"]["n_points"] == 50
     proc = gelswell("run", "--set", "numerics.fd_points=50", "--out", tmp_path / "fem")
     assert proc.returncode == 2 and "numerics.n_elements" in one_sentence(proc.stderr)
+
+
+def test_ctrl_c_while_the_paper_draws_in_the_background(tmp_path):
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) while the paper's
+    figures are drawn in the second process: exit 130, one sentence, no traceback from
+    either process, the finished cases kept."""
+    out = tmp_path / "paper"
+    p = subprocess.Popen([sys.executable, "-m", "gelswell", "paper", "--quick", "--quiet",
+                          "--no-fig7", "--out", str(out)], env=fresh_env(),
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    _wait_for(out / "free-constant-chi", p)     # Figs. 3-6 are being drawn by now
+    time.sleep(0.3)
+    os.killpg(p.pid, signal.SIGINT)
+    assert p.wait(timeout=60) == 130
+    one_sentence(p.stderr.read())
+    for case in ("free", "membrane-1.14MPa", "membrane-2.24MPa"):
+        assert json.loads((out / case / "summary.json").read_text())["complete"] is True

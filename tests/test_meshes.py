@@ -242,3 +242,37 @@ def test_octant_in_parallel_equals_serial():
         for k, v in serial.series.items():
             np.testing.assert_allclose(par.series[k], v, rtol=1e-8, atol=1e-8 * np.max(
                 np.abs(v)) + 1e-12, err_msg=k)
+
+
+#: a field split (u | the scalar fields) with exact sub-solves: a preconditioner that
+#: solves the Jacobian exactly (Schur complement, full factorisation), built from the
+#: fields' index sets of fem/snes.py
+FIELD_SPLIT_LU = {"ksp_type": "fgmres", "ksp_rtol": "1e-12", "pc_type": "fieldsplit",
+                  "pc_fieldsplit_type": "schur", "pc_fieldsplit_schur_fact_type": "full",
+                  "pc_fieldsplit_schur_precondition": "selfp",
+                  "fieldsplit_u_ksp_type": "preonly", "fieldsplit_u_pc_type": "lu"}
+
+
+@pytest.mark.parametrize("shape,mesh", [("sphere", None),
+                                        ("axisymmetric", "sphere-axisymmetric-coarse")])
+def test_a_field_split_by_name_gives_the_direct_solvers_result(shape, mesh):
+    """-gelswell_pc_type fieldsplit splits the displacement from the scalar fields (mu in
+    1-D, mu and p on a mesh: fieldsplit_mu / fieldsplit_mu_p); with exact sub-solves it
+    gives the run of the default direct solver (docs/meshes.md)."""
+    from gelswell.api import end_tau
+    from gelswell.fem.solver import solve
+    values = {"numerics.stepping": "geometric", "numerics.n_steps": 12}
+    if mesh:
+        values.update({**PRESWOLLEN["membrane-2.24MPa"], "geometry.shape": shape,
+                       "geometry.mesh": mesh})
+    p = preset("membrane-2.24MPa").with_values(values)
+    tau, spt = end_tau(p, hours=0.05)
+    scalars = "mu_p" if mesh else "mu"
+    split = {**FIELD_SPLIT_LU, f"fieldsplit_{scalars}_ksp_type": "preonly",
+             f"fieldsplit_{scalars}_pc_type": "lu"}
+    a = solve(p, tau, seconds_per_tau=spt, xdmf=False)
+    b = solve(p, tau, seconds_per_tau=spt, xdmf=False, petsc_options=split)
+    assert a.stats["steps"] == b.stats["steps"] == 12
+    np.testing.assert_allclose(b.stretch, a.stretch, rtol=1e-9)
+    np.testing.assert_allclose(b.water_uptake, a.water_uptake, rtol=1e-7,
+                               atol=1e-9 * np.max(np.abs(a.water_uptake)))

@@ -190,6 +190,17 @@ def component_dofs(W, i: int, j: int, fdim: int, facets):
     return np.asarray(parent)[owned], xs[owned]
 
 
+def field_index_set(W, subs, comm):
+    """PETSc index set (global numbering) of the dofs of the sub-spaces ``subs`` that this
+    rank owns: a field of a field-split preconditioner."""
+    imap, bs = W.dofmap.index_map, W.dofmap.index_map_bs
+    dofs = np.sort(np.concatenate([np.asarray(W.sub(i).collapse()[1], dtype=np.int64)
+                                   for i in subs]))
+    dofs = dofs[dofs < imap.size_local * bs]
+    return PETSc.IS().createGeneral((imap.local_range[0] * bs + dofs).astype(PETSc.IntType),
+                                    comm=comm)
+
+
 def zero_bc(W, i: int, dofs):
     """Homogeneous Dirichlet condition on sub-space ``i`` of ``W`` at ``dofs``."""
     return fem.dirichletbc(PETSc.ScalarType(0.0), dofs, W.sub(i))

@@ -290,6 +290,13 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
             + (" are" if len(left) > 1 else " is") + " not used by the solver (check the "
             "spelling; -help lists the options).")
     snes.setLineSearchPreCheck(guard)
+    pc = snes.getKSP().getPC()
+    if pc.getType() == "fieldsplit":
+        # two fields by name: -gelswell_fieldsplit_u_pc_type hypre, ... (docs/meshes.md)
+        n = prob.W.num_sub_spaces
+        pc.setFieldSplitIS(("u", compat.field_index_set(prob.W, [0], comm)),
+                           ("mu_p" if n > 2 else "mu",
+                            compat.field_index_set(prob.W, range(1, n), comm)))
     return snes, problem, guard
 
 

@@ -14,6 +14,12 @@ import os
 from typing import Callable
 
 
+def _ignore_interrupts() -> None:
+    """The drawing process leaves Ctrl-C to its parent (which stops it; no traceback)."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _draw(fn: Callable, formats: tuple, args: tuple, kwargs: dict) -> list:
     """In the drawing process: the caller's file formats, then the figure."""
     from gelswell.studies import plotting
@@ -77,7 +83,8 @@ class Drawer:
             from concurrent.futures import ProcessPoolExecutor
             try:
                 self._pool = ProcessPoolExecutor(max_workers=1,
-                                                 mp_context=mp.get_context("spawn"))
+                                                 mp_context=mp.get_context("spawn"),
+                                                 initializer=_ignore_interrupts)
             except (OSError, ValueError):
                 self.background = False
         return self._pool
@@ -89,8 +96,11 @@ class Drawer:
         if pool is None:
             return _Done(fn(*args, **kwargs))
         from concurrent.futures.process import BrokenProcessPool
+
+        from gelswell.mpi import without_launcher_env
         try:
-            future = pool.submit(_draw, fn, tuple(plotting.FORMATS), args, kwargs)
+            with without_launcher_env():    # the process starts at the first submit
+                future = pool.submit(_draw, fn, tuple(plotting.FORMATS), args, kwargs)
         except BrokenProcessPool:       # it died drawing an earlier figure
             self.close(wait=False)
             self.background = False

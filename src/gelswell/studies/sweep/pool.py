@@ -13,14 +13,13 @@ import os
 import queue
 import sys
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 from gelswell.errors import ParameterError
+from gelswell.mpi import without_launcher_env
 from gelswell.studies.sweep.cases import Outcome, Task, clean_stale, reuse_case, run_task
 
 #: Environment variables by which an MPI launcher tells a process its place in a job.
-LAUNCHER_ENV = ("OMPI_", "PMIX_", "PMI_", "HYDRA_", "MPI_LOCALRANKID", "MPI_LOCALNRANKS")
 
 
 # ------------------------------------------------------------- the workers ----
@@ -58,22 +57,6 @@ def petsc_options() -> dict:
 
     from gelswell.fem.solver import OPTIONS_PREFIX
     return {k: v for k, v in PETSc.Options().getAll().items() if k.startswith(OPTIONS_PREFIX)}
-
-
-@contextmanager
-def without_launcher_env():
-    """Spawn worker processes as stand-alone programs even under ``mpirun -n 1``: a child that
-    inherits the launcher's variables would try to join the job and abort in MPI_Init."""
-    launched = any(k in os.environ for k in ("OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE",
-                                             "PMI_RANK"))
-    saved = {k: v for k, v in os.environ.items() if k.startswith(LAUNCHER_ENV)} \
-        if launched else {}
-    for k in saved:
-        del os.environ[k]
-    try:
-        yield
-    finally:
-        os.environ.update(saved)
 
 
 class _Pool:
