@@ -11,13 +11,23 @@ waits for every figure.
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 from typing import Callable
 
 
-def _ignore_interrupts() -> None:
-    """The drawing process leaves Ctrl-C to its parent (which stops it; no traceback)."""
+@contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while the drawing process is started (in the main thread only)."""
     import signal
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _draw(fn: Callable, formats: tuple, args: tuple, kwargs: dict) -> list:
@@ -83,8 +93,7 @@ class Drawer:
             from concurrent.futures import ProcessPoolExecutor
             try:
                 self._pool = ProcessPoolExecutor(max_workers=1,
-                                                 mp_context=mp.get_context("spawn"),
-                                                 initializer=_ignore_interrupts)
+                                                 mp_context=mp.get_context("spawn"))
             except (OSError, ValueError):
                 self.background = False
         return self._pool
@@ -99,7 +108,10 @@ class Drawer:
 
         from gelswell.mpi import without_launcher_env
         try:
-            with without_launcher_env():    # the process starts at the first submit
+            # the process starts at the first submit: a stand-alone program (not a member of
+            # an MPI job), with Ctrl-C ignored from its first instruction (an ignored signal
+            # stays ignored across exec; its parent stops it)
+            with without_launcher_env(), _sigint_ignored():
                 future = pool.submit(_draw, fn, tuple(plotting.FORMATS), args, kwargs)
         except BrokenProcessPool:       # it died drawing an earlier figure
             self.close(wait=False)
@@ -108,7 +120,12 @@ class Drawer:
         return _Pending(future, (fn, args, kwargs))
 
     def close(self, wait: bool = True) -> None:
-        """Wait for the figures (``wait``) or drop the ones not started; stop the process."""
-        if self._pool is not None:
-            self._pool.shutdown(wait=wait, cancel_futures=not wait)
-            self._pool = None
+        """Wait for the figures (``wait``), or stop the drawing process at once (an
+        interrupted or failed run: the figure being drawn is dropped)."""
+        if self._pool is None:
+            return
+        if not wait:
+            for proc in list(getattr(self._pool, "_processes", {}).values()):
+                proc.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=not wait)
+        self._pool = None
