@@ -185,35 +185,33 @@ def _history_difference(res, ref) -> dict:
             for k, v in res.series.items() if k.startswith("stretch")}
 
 
-@pytest.fixture(scope="module")
-def reference_1d():
-    import gelswell
-    return {case: gelswell.simulate(preset(case).with_values(PRESWOLLEN[case]), solver="fem",
-                                    hours=15) for case in PRESWOLLEN}
-
-
 @pytest.mark.skipif(UNDER_MPI, reason="serial runs")
-@pytest.mark.parametrize("case,shape,mesh,tol", [
-    ("free", "axisymmetric", "sphere-axisymmetric-coarse", 5e-4),
-    ("membrane-2.24MPa", "axisymmetric", "sphere-axisymmetric-coarse", 5e-4),
-    ("free", "solid", "sphere-octant-coarse", 5e-3)])
-def test_sphere_meshes_reproduce_the_1d_sphere(reference_1d, case, shape, mesh, tol):
+@pytest.mark.parametrize("case,shape,mesh,tol,stepping", [
+    ("free", "axisymmetric", "sphere-axisymmetric-coarse", 5e-4, "geometric"),
+    ("membrane-2.24MPa", "axisymmetric", "sphere-axisymmetric-coarse", 5e-4, "geometric"),
+    ("free", "solid", "sphere-octant-coarse", 5e-3, "adaptive")])
+def test_sphere_meshes_reproduce_the_1d_sphere(case, shape, mesh, tol, stepping):
     """Surface stretch (area), the stretches on the axes, the water balance and the mean
-    surface stress of the coarse sphere meshes against the 1-D sphere at 0.5-15 h.  The
-    coarse octant (bath cells 0.15 a, 3k dofs) is allowed 5e-3; the finer meshes come
-    closer (docs/verification.md, benchmarks/meshes_vs_1d.py)."""
+    surface stress of the coarse sphere meshes against the 1-D sphere at 0.5-15 h, both runs
+    with the same steps (geometric) or both at the default error control (adaptive: the
+    octant, whose 240 geometric steps would take a minute; its time error, about 1e-4, is
+    far below the tolerance).  The coarse octant (bath cells 0.15 a, 3k dofs) is allowed
+    5e-3; the finer meshes come closer (docs/verification.md, benchmarks/meshes_vs_1d.py)."""
     import gelswell
-    ref = reference_1d[case]
-    p = preset(case).with_values({**PRESWOLLEN[case], "geometry.shape": shape,
-                                  "geometry.mesh": mesh})
+    values = {**PRESWOLLEN[case], "numerics.stepping": stepping}
+    ref = gelswell.simulate(preset(case).with_values(values), solver="fem", hours=15)
+    p = preset(case).with_values({**values, "geometry.shape": shape, "geometry.mesh": mesh})
     res = gelswell.simulate(p, solver="fem", hours=15)
     diff = _history_difference(res, ref)
     assert set(diff) >= {"stretch", *(("stretch_axis", "stretch_equator")
                                       if shape == "axisymmetric" else
                                       ("stretch_x", "stretch_y", "stretch_z"))}
     assert max(diff.values()) < tol, diff
-    # water: the consistent inflow through the bath equals the volume change
-    assert np.max(np.abs(res.flux_integral - res.water_uptake)) < 1e-6
+    # water: the consistent inflow through the bath equals the volume change (to round-off
+    # with Newton converged to its residual test; to the Newton test of adaptive steps, about
+    # 1e-5 of the uptake, docs/fem.md)
+    imbalance = np.max(np.abs(res.flux_integral - res.water_uptake))
+    assert imbalance < (1e-6 if stepping == "geometric" else 5e-5 * res.water_uptake[-1])
     T = HOURS * 3600.0
     s, s1 = (np.interp(T, r.time_s, r.surface_stress_Pa) for r in (res, ref))
     if case == "free":      # 0 in 1-D: compare with the network's modulus N k T

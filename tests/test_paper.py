@@ -79,12 +79,14 @@ def test_tables_and_case_outputs(paper_dir):
             assert (paper_dir / case / f).is_file()
 
 
-def test_figures_rebuild_from_saved_outputs(paper_dir, tmp_path):
+def test_figures_rebuild_from_saved_outputs(paper_dir, tmp_path, monkeypatch):
+    monkeypatch.setattr(plotting, "FORMATS", ("png",))    # the PDFs: test_figure_files
     results = figures.load_cases(paper_dir)
     paths = figures.make_figures(results, tmp_path)
     assert len(paths) == len(figures.CASE_FIGURES) * len(plotting.FORMATS)
     cchi = figures.load_cases(paper_dir, figures.CONSTANT_CHI_CASES)
-    assert len(figures.fig8(results, cchi, figures.tf_fits(results), tmp_path)) == 2
+    assert len(figures.fig8(results, cchi, figures.tf_fits(results), tmp_path)) == len(
+        plotting.FORMATS)
 
 
 @pytest.mark.parametrize("case", PAPER_CASES)

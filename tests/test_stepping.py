@@ -120,7 +120,7 @@ def test_newton_accepted_early_gives_the_results_of_newton_to_round_off(name, mo
     step's tolerance (fem/snes.py AdaptiveNewtonTest): against the same runs with Newton to
     the residual tolerance, the stretch at 0.5-15 h moves by less than 2e-6 (measured:
     1-3e-7), a thirtieth of the run's time error (about 7e-5, docs/performance.md), with
-    fewer Newton iterations."""
+    fewer Newton iterations, and the water balance to a few 1e-6 instead of round-off."""
     import gelswell.fem.snes as fem_snes
     early = simulate(preset(name), solver="fem", hours=15, xdmf=False)
     monkeypatch.setattr(fem_snes, "ACCEPT_ERROR_FRACTION", 0.0)
@@ -130,3 +130,9 @@ def test_newton_accepted_early_gives_the_results_of_newton_to_round_off(name, mo
     assert early.stats["newton_iterations"] < 0.8 * full.stats["newton_iterations"]
     T = HOURS * 3600
     assert np.max(np.abs(early.stretch_at(T) / full.stretch_at(T) - 1)) < 2e-6
+    # the discrete water balance holds to Newton's own tolerance: to round-off when it runs
+    # to the residual test, to a few 1e-6 of the uptake when it stops at the time tolerance
+    # (measured: 3.3e-6 free, 3.2e-6 2.24 MPa)
+    uptake = full.water_uptake[-1]
+    assert np.max(np.abs(full.flux_integral - full.water_uptake)) < 1e-10 * uptake
+    assert np.max(np.abs(early.flux_integral - early.water_uptake)) < 2e-5 * uptake
