@@ -5,7 +5,7 @@
 SHELL := /bin/bash
 PY := .venv/bin/python
 DEBS := python3-dolfinx-real python3-scipy python3-matplotlib python3-meshio python3-pytest \
-        python3-tqdm python3-venv python3-pip python3-setuptools
+        python3-tqdm python3-venv python3-pip python3-setuptools python3-h5py
 MPIRUN := mpirun --allow-run-as-root --oversubscribe -n 2
 GMSH_DEBS := gmsh python3-gmsh
 
