@@ -30,8 +30,7 @@ UNDER_MPI = int(os.environ.get("OMPI_COMM_WORLD_SIZE", "1")) > 1
 pytestmark = pytest.mark.skipif(UNDER_MPI, reason="starts its own processes and mpirun")
 
 
-def gelswell(*args, timeout: float = 120, env=None, cwd=None, mpi: int = 0):
-    return gelswell_process(*args, timeout=timeout, env=env, cwd=cwd, mpi=mpi)
+gelswell = gelswell_process
 
 
 def start(*args, env=None):

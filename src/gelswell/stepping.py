@@ -188,6 +188,13 @@ def predict(times, states, tau_new):
     return out
 
 
+def step_tolerance(tol: float, tau: float, step: float) -> float:
+    """The error allowed in the step from ``tau`` to ``tau + step``: ``tol`` per unit of
+    log-time, i.e. the step's share ``step / (tau + step)`` of the run's logarithmic progress
+    (the global error then follows ``tol`` proportionally)."""
+    return tol * step / (tau + step)
+
+
 def error_factor(times, dt: float, order: int) -> float:
     """The local error of a theta-step as a multiple of (solution - predictor).
 
@@ -325,10 +332,8 @@ class _Adaptive:
         err = None
         if guess is not None:
             est = error_factor(self.times[-need:], step, order) * (x_new - guess)
-            # error per unit of log-time: the step's share h / (tau + h) of the run's
-            # logarithmic progress (the global error then follows tol proportionally)
-            err = self.stepper.error_norm(est, x_new, self.states[-1]) / (
-                self.tol * step / (self.tau + step))
+            err = self.stepper.error_norm(est, x_new, self.states[-1]) / step_tolerance(
+                self.tol, self.tau, step)
             if err > 1.0:
                 self._too_large(step, err, order)
                 return None

@@ -135,7 +135,7 @@ class AdaptiveNewtonTest:
         self.guard = guard
         self.norm = None           # set for each step: norm(update, iterate) / tolerance
         self.accepted_early = 0
-        self._f = []
+        self._f0 = self._f_prev = 0.0     # the step's first and the last residual norm
         self._halvings = 0
 
     def __call__(self, snes, it, norms):
@@ -144,11 +144,11 @@ class AdaptiveNewtonTest:
         if not np.isfinite(fnorm):
             return R.DIVERGED_FNORM_NAN
         if it == 0:
-            self._f = [fnorm]
+            self._f0 = self._f_prev = fnorm
             self._halvings = self.guard.halvings
             return R.CONVERGED_FNORM_ABS if fnorm < self.atol else R.CONVERGED_ITERATING
-        f0, f_prev = self._f[0], self._f[-1]
-        self._f.append(fnorm)
+        f0, f_prev = self._f0, self._f_prev
+        self._f_prev = fnorm
         if fnorm < self.atol:
             return R.CONVERGED_FNORM_ABS
         if fnorm < self.rtol * f0:

@@ -41,6 +41,7 @@ from gelswell.stepping import (
     march_adaptive,
     output_times,
     ringing_amplitude,
+    step_tolerance,
     time_grid,
 )
 
@@ -217,7 +218,7 @@ class FemRun:
         prob.dt.value = dt
         prob.theta.value = 1.0 if self.damped_from is not None else th
         if self.newton_test is not None:
-            tol = self.num.time_tol * dt / (tau + dt)     # as stepping.march_adaptive's
+            tol = step_tolerance(self.num.time_tol, tau, dt)
             w_n = prob.w_n.x.array
             self.newton_test.norm = lambda y, x: self.error_norm(y, x, w_n) / tol
         target = self.bath_value(tau + dt)

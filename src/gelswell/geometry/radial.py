@@ -280,6 +280,7 @@ def creasing(on_mesh: bool, swelling: float) -> str | None:
             f"a swelling surface layer (about {CREASE_SWELLING_RATIO:g}), where its surface "
             "creases and the symmetric solution gelswell computes is unstable in 2-D and 3-D")
 
+
 SHAPES = {"sphere": Sphere, "cylinder": Cylinder, "slab": Slab}
 
 

@@ -70,9 +70,17 @@ SERIES = {
     "surface_stress_extreme_Pa": "the bath surface's normal true stress of largest magnitude "
                                  "(Pa)",
 }
+#: How a series is read between its stored times (SwellingResult.series_at).
+INTERPOLATIONS = ("linear", "cubic")
 #: The series every transient result has (``history.csv`` of 0.2.0).
 REQUIRED_SERIES = ("stretch", "surface_stress_Pa", "water_uptake", "flux_integral")
 HISTORY_COLUMNS = ("time_s", "time_h", "tau") + tuple(SERIES)
+
+
+def _interpolation(name: str) -> str:
+    if name not in INTERPOLATIONS:
+        raise ValueError(f"interpolation {name!r} is not known: choose one of {INTERPOLATIONS}")
+    return name
 
 
 def _series_property(name: str):
@@ -141,12 +149,11 @@ class SwellingResult:
         solution to a few 1e-6 where linear interpolation between steps far apart is off by
         1e-4-1e-3 (adaptive steps are sparse late in a run); times outside the run take the
         end values."""
-        values = self.series[name]
         t = np.asarray(time_s, dtype=float)
-        if interpolation == "linear":
-            return np.interp(t, self.time_s, values)
+        out = np.interp(t, self.time_s, self.series[name])
+        if _interpolation(interpolation) == "linear":
+            return out
         spline, t_min = self._spline(name)
-        out = np.interp(t, self.time_s, values)
         inside = (t > t_min) & (t < self.time_s[-1])
         if spline is not None and np.any(inside):
             out = np.where(inside, spline(np.log(np.where(inside, t, 1.0))), out)
@@ -194,7 +201,8 @@ class SwellingResult:
         t0, t1 = self.time_s[i - 1], self.time_s[i]
         p0, p1 = progress[i - 1], progress[i]
         linear = float(t0 + (fraction - p0) * (t1 - t0) / (p1 - p0))
-        spline, t_min = self._spline("stretch") if interpolation == "cubic" else (None, 0)
+        spline, t_min = (self._spline("stretch") if _interpolation(interpolation) == "cubic"
+                         else (None, 0))
         if spline is None or t0 < t_min or t1 <= t0:
             return linear
         from scipy.optimize import brentq

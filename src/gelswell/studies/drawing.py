@@ -113,8 +113,8 @@ class Drawer:
             # stays ignored across exec; its parent stops it)
             with without_launcher_env(), _sigint_ignored():
                 future = pool.submit(_draw, fn, tuple(plotting.FORMATS), args, kwargs)
-        except BrokenProcessPool:       # it died drawing an earlier figure
-            self.close(wait=False)
+        except (BrokenProcessPool, OSError):   # it died drawing an earlier figure, or
+            self.close(wait=False)             # could not be started
             self.background = False
             return _Done(fn(*args, **kwargs))
         return _Pending(future, (fn, args, kwargs))

@@ -49,6 +49,7 @@ __all__ = ["CASE_COLORS", "CASE_LABELS", "CONSTANT_CHI_CASES", "QUICK_VALUES", "
            "dry_radius", "equilibria", "load_cases", "run_cases", "FIT_SHIFT", "fig6", "fig8",
            "CASE_FIGURES", "FIGURES", "make_figures", "make_paper", "RESOLVED_FROM_H",
            "PROFILE_CASES", "fig3", "fig4", "fig5", "EQ_FRACTION", "FIT_END_FRACTION",
-           "FIT_START_FACTOR", "FIT_WINDOW_TEXT", "INTERPOLATION", "PAPER_STRETCH", "RATIO_TIMES_H",
-           "constant_chi_rows", "paper_table", "power_law_fit", "read_table", "tf_rows",
-           "write_table", "TF_FINAL_RADIUS", "TF_FIT_POINTS", "tf_fit", "tf_fits", "tf_stretch"]
+           "FIT_START_FACTOR", "FIT_WINDOW_TEXT", "INTERPOLATION", "PAPER_STRETCH",
+           "RATIO_TIMES_H", "constant_chi_rows", "paper_table", "power_law_fit", "read_table",
+           "tf_rows", "write_table", "TF_FINAL_RADIUS", "TF_FIT_POINTS", "tf_fit", "tf_fits",
+           "tf_stretch"]

@@ -18,6 +18,7 @@ from gelswell.model import constitutive as cl
 from gelswell.model import equilibrium, membrane
 from gelswell.model.parameters import Parameters
 from gelswell.model.presets import preset
+from gelswell.studies.drawing import Drawer
 from gelswell.studies.paper.cases import resolution
 from gelswell.studies.paper.fig7_plot import draw_fig7
 from gelswell.studies.paper.fig7_spec import (  # noqa: F401
@@ -181,9 +182,10 @@ def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
     table).  ``quick``: fewer
     kinetics cases and a looser numerics.time_tol (120 steps with ``stepping`` geometric).
     Under mpirun the cases are split across the ranks
-    (``jobs`` is then ignored); only rank 0 draws and gets paths and rows.  With a
-    :class:`gelswell.studies.drawing.Drawer` the figure is handed to it: ``paths`` is then
-    empty and ``figure`` the drawer's handle (``figure.result()``: the paths)."""
+    (``jobs`` is then ignored); only rank 0 draws and gets paths and rows.  ``figure`` is
+    the handle of the drawing (``figure.result()``: the paths); with a
+    :class:`gelswell.studies.drawing.Drawer` the figure is handed to it and ``paths`` is
+    empty until then."""
     from mpi4py import MPI
     comm = comm or MPI.COMM_WORLD
     root = comm.rank == 0
@@ -215,18 +217,16 @@ def paper_fig7(out: str | Path, *, quick: bool = False, progress: bool = True,
     check = _transient_vs_roots(kin)
     check["n_runs"] = len({t.digest for t in tasks})
     rows = _fig7_table(fits, eq, ranges, check)
-    if drawer is None:
-        figs, handle = draw_fig7(out, kin, eq, fits, ranges, quick), {}
-    else:
-        figs, handle = [], dict(figure=drawer.submit(draw_fig7, out, kin, eq, fits, ranges,
-                                                     quick))
+    figure = (drawer or Drawer(background=False)).submit(draw_fig7, out, kin, eq, fits,
+                                                         ranges, quick)
+    figs = [] if drawer else figure.result()
     if progress:
         print(f"fig7: {check['n_ok']} kinetics curves ({check['n_runs']} distinct runs, "
               f"{check['n_failed']} failed), exponents lambda ~ G_m^{fits['k_stretch']:.4f}, "
               f"|sigma_r| ~ G_m^{fits['k_stress']:.4f}; {time.perf_counter() - t0:.1f} s",
               flush=True)
     return dict(paths=figs, csv_paths=paths, rows=rows, exponents=fits,
-                max_transient_rel_diff=check["worst"], **handle)
+                max_transient_rel_diff=check["worst"], figure=figure)
 
 
 # ------------------------------------------------------------------ the table ----

@@ -66,7 +66,6 @@ def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
             paths8 = fig8(results, cchi, tf, out)
             table = write_table(paper_table(results, cchi, tf, list(made7.get("rows", []))),
                                 out)
-            paths = (figs36.result() + list(made7.get("paths", []))
-                     + (made7["figure"].result() if "figure" in made7 else [])
+            paths = (figs36.result() + (made7["figure"].result() if made7 else [])
                      + paths8 + list(table))
     return dict(results=results, constant_chi=cchi, tf=tf, paths=paths)

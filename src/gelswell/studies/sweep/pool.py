@@ -19,8 +19,6 @@ from gelswell.errors import ParameterError
 from gelswell.mpi import without_launcher_env
 from gelswell.studies.sweep.cases import Outcome, Task, clean_stale, reuse_case, run_task
 
-#: Environment variables by which an MPI launcher tells a process its place in a job.
-
 
 # ------------------------------------------------------------- the workers ----
 def _claim(counter, n: int) -> int | None:
