@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import gelswell_process, one_sentence
+from conftest import fresh_env, gelswell_process, one_sentence
 
 from gelswell.errors import ParameterError
 from gelswell.model import constitutive as cl
@@ -218,6 +218,73 @@ def test_sphere_meshes_reproduce_the_1d_sphere(case, shape, mesh, tol, stepping)
         assert np.max(np.abs(s)) < 0.01 * p.n * p.material.stress_unit
     else:
         assert np.max(np.abs(s - s1)) < 0.01 * np.max(np.abs(s1))
+
+
+#: the fixed-stress block preconditioner (fem/blockpc.py) with its defaults
+BLOCK = {"pc_type": "python", "pc_python_type": "gelswell.fem.blockpc.FixedStress"}
+
+
+def _block_case(shape, mesh):
+    from gelswell.api import end_tau
+    p = preset("membrane-2.24MPa").with_values(
+        {**PRESWOLLEN["membrane-2.24MPa"], "geometry.shape": shape, "geometry.mesh": mesh,
+         "numerics.stepping": "geometric", "numerics.n_steps": 12})
+    return (p, *end_tau(p, hours=0.05))
+
+
+@pytest.mark.parametrize("shape,mesh", [("solid", "sphere-octant-coarse"),
+                                        ("axisymmetric", "sphere-axisymmetric-coarse")])
+def test_the_block_preconditioner_gives_the_direct_solvers_result(shape, mesh):
+    """FGMRES with the fixed-stress block preconditioner (algebraic multigrid on u and on
+    the chemical potential's approximate Schur complement) takes the direct solver's Newton
+    iterations and gives its run to the outer tolerance (docs/meshes.md); it is iterative:
+    many more Krylov iterations than GMRES around the (lagged) LU of the default."""
+    from gelswell.fem.solver import solve
+    p, tau, spt = _block_case(shape, mesh)
+    a = solve(p, tau, seconds_per_tau=spt, xdmf=False)
+    b = solve(p, tau, seconds_per_tau=spt, xdmf=False, petsc_options=BLOCK)
+    assert a.stats["steps"] == b.stats["steps"] == 12
+    assert b.stats["newton_iterations"] == a.stats["newton_iterations"]
+    assert b.stats["linear_iterations"] > 5 * a.stats["linear_iterations"]
+    np.testing.assert_allclose(b.stretch, a.stretch, rtol=1e-9)
+    np.testing.assert_allclose(b.water_uptake, a.water_uptake, rtol=1e-6,
+                               atol=1e-8 * np.max(np.abs(a.water_uptake)))
+
+
+def test_the_block_preconditioner_refuses_a_1d_run(tmp_path):
+    """The block preconditioner is for the (u, mu, p) systems of meshes: a 1-D run with it
+    stops with one sentence and exit status 2, and its options leave PETSc's database."""
+    from petsc4py import PETSc
+
+    from gelswell.api import end_tau
+    from gelswell.fem.solver import solve
+    p = preset("free")
+    tau, spt = end_tau(p, hours=0.05)
+    with pytest.raises(ParameterError, match="for gels on meshes"):
+        solve(p, tau, seconds_per_tau=spt, xdmf=False, petsc_options=BLOCK)
+    assert not [k for k in PETSc.Options().getAll() if k.startswith("gelswell_")]
+    r = gelswell_process("run", "--preset", "free", "--hours", "0.05", "--quiet",
+                         "--out", tmp_path / "run",
+                         env=fresh_env(PETSC_OPTIONS="-gelswell_pc_type python "
+                                       "-gelswell_pc_python_type "
+                                       "gelswell.fem.blockpc.FixedStress"))
+    assert r.returncode == 2, r.stderr
+    assert "for gels on meshes" in one_sentence(r.stderr)
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(not UNDER_MPI, reason="needs mpirun -n 2")
+def test_the_block_preconditioner_in_parallel_equals_the_serial_direct_run():
+    from mpi4py import MPI
+
+    from gelswell.fem.solver import solve
+    p, tau, spt = _block_case("solid", "sphere-octant-coarse")
+    par = solve(p, tau, seconds_per_tau=spt, comm=MPI.COMM_WORLD, xdmf=False,
+                petsc_options=BLOCK)
+    serial = solve(p, tau, seconds_per_tau=spt, comm=MPI.COMM_SELF, xdmf=False)
+    if MPI.COMM_WORLD.rank == 0:
+        assert par.stats["newton_iterations"] == serial.stats["newton_iterations"]
+        np.testing.assert_allclose(par.stretch, serial.stretch, rtol=1e-9)
 
 
 @pytest.mark.mpi

@@ -294,9 +294,10 @@ def assemble_vector(b: PETSc.Vec, form) -> PETSc.Vec:
     return _fem_petsc.assemble_vector(b, form)
 
 
-def assemble_matrix(A: PETSc.Mat, form, bcs) -> PETSc.Mat:
-    """Assemble a bilinear form into ``A`` with Dirichlet rows/columns (call A.assemble())."""
-    return _fem_petsc.assemble_matrix(A, form, bcs)
+def assemble_matrix(A: PETSc.Mat, form, bcs, diagonal: float = 1.0) -> PETSc.Mat:
+    """Assemble a bilinear form into ``A`` with Dirichlet rows/columns zeroed and ``diagonal``
+    on their diagonal (call A.assemble())."""
+    return _fem_petsc.assemble_matrix(A, form, bcs, diagonal)
 
 
 def apply_lifting(b: PETSc.Vec, forms, bcs, x0, alpha: float) -> None:

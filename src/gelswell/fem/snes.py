@@ -13,7 +13,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from gelswell.errors import ParameterError
-from gelswell.fem import compat
+from gelswell.fem import blockpc, compat
 from gelswell.fem.petsc_options import unused as unused_options
 
 OPTIONS_PREFIX = "gelswell_"
@@ -194,7 +194,8 @@ def set_default_options(prefix: str, defaults: dict, overrides: dict | None):
 #: the factorisation's, and those of the sub-solvers and preconditioners set up at the first
 #: solve (an iterative solver, docs/meshes.md)
 LATE_OPTIONS = ("mat_", "sub_", "pc_hypre_", "pc_gamg_", "mg_", "pc_fieldsplit_",
-                "fieldsplit_")
+                "fieldsplit_", "fs_u_pc_hypre_", "fs_u_pc_gamg_", "fs_u_mg_", "fs_mu_pc_hypre_",
+                "fs_mu_pc_gamg_", "fs_mu_mg_")
 #: the direct preconditioners: the default factorisation package (MUMPS) applies to them only
 DIRECT = ("lu", "cholesky")
 #: serial 1-D runs: PETSc's own LU in the natural (banded) order of the dofs, about twice as
@@ -219,13 +220,15 @@ def _defaults(overrides: dict | None, serial_1d: bool = False, mesh: bool = Fals
 
     def chose(key):
         return key in (overrides or {}) or opts.hasName(OPTIONS_PREFIX + key)
-    if mesh and not chose("ksp_type"):
-        out.update(MESH_OPTIONS)
-    if serial_1d and not chose("pc_factor_mat_solver_type"):
-        out.update(SERIAL_1D_OPTIONS)
     pc = (overrides or {}).get("pc_type") or (opts.getString(OPTIONS_PREFIX + "pc_type")
                                               if opts.hasName(OPTIONS_PREFIX + "pc_type")
                                               else "lu")
+    if str(pc) == "python":   # the block preconditioner (fem/blockpc.py): FGMRES around it
+        out.update({k: v for k, v in blockpc.OUTER_DEFAULTS.items() if not chose(k)})
+    elif mesh and not chose("ksp_type"):
+        out.update(MESH_OPTIONS)
+    if serial_1d and not chose("pc_factor_mat_solver_type"):
+        out.update(SERIAL_1D_OPTIONS)
     if str(pc) not in DIRECT:
         out.pop("pc_factor_mat_solver_type")
         out.pop("pc_factor_mat_ordering_type", None)
@@ -281,6 +284,13 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
     except PETSc.Error as exc:
         restore()
         raise ParameterError(petsc_error_sentence(exc)) from None
+    pc = snes.getKSP().getPC()
+    if blockpc.chosen(pc):
+        try:
+            pc.getPythonContext().attach(prob, comm, OPTIONS_PREFIX)
+        except ParameterError:
+            restore()
+            raise
     left = unused_options(OPTIONS_PREFIX, skip=LATE_OPTIONS)
     if left:
         restore()
@@ -290,7 +300,6 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
             + (" are" if len(left) > 1 else " is") + " not used by the solver (check the "
             "spelling; -help lists the options).")
     snes.setLineSearchPreCheck(guard)
-    pc = snes.getKSP().getPC()
     if pc.getType() == "fieldsplit":
         # two fields by name: -gelswell_fieldsplit_u_pc_type hypre, ... (docs/meshes.md)
         n = prob.W.num_sub_spaces
@@ -300,11 +309,15 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
     return snes, problem, guard
 
 
-def snes_solve(snes, x, w, bcs, comm):
-    """One SNES solve from ``x``; (converged, reason, iterations)."""
+def snes_solve(snes, x, w, bcs, comm, counts: dict | None = None):
+    """One SNES solve from ``x``; (converged, reason, iterations).  The linear (Krylov)
+    iterations are added to ``counts["linear_iterations"]``."""
     compat.set_bc(x, bcs)
     x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
     snes.solve(None, x)
+    if counts is not None:
+        counts["linear_iterations"] = (counts.get("linear_iterations", 0)
+                                       + snes.getLinearSolveIterations())
     reason = snes.getConvergedReason()
     ok = reason > 0 and np.isfinite(snes.getFunctionNorm())
     if ok:
@@ -314,7 +327,7 @@ def snes_solve(snes, x, w, bcs, comm):
 
 
 def continuation_solve(snes, x, w, bcs, mu_b, mu_start, comm, max_levels: int = 5,
-                       target: float = 0.0):
+                       target: float = 0.0, counts: dict | None = None):
     """Solve the step with the bath value ``target`` (0: the bath); if the surface value
     jumps (mu_start != target), reach it by Newton continuation in the boundary value
     (mu_b = mu_start + s (target - mu_start), s -> 1 adaptively).
@@ -324,14 +337,14 @@ def continuation_solve(snes, x, w, bcs, mu_b, mu_start, comm, max_levels: int = 
     """
     mu_b.value = target
     if mu_start == target:
-        return snes_solve(snes, x, w, bcs, comm)
+        return snes_solve(snes, x, w, bcs, comm, counts)
     w_good = w.x.array.copy()
     s, ds, its_total = 0.0, 1.0, 0
     reason = 0
     for _ in range(200):
         s_try = min(1.0, s + ds)
         mu_b.value = mu_start + s_try * (target - mu_start)
-        ok, reason, its = snes_solve(snes, x, w, bcs, comm)
+        ok, reason, its = snes_solve(snes, x, w, bcs, comm, counts)
         its_total += its
         if ok:
             s = s_try

@@ -234,7 +234,8 @@ class FemRun:
             prob.w.x.array[:] = x0
             ok, reason, its = continuation_solve(self.snes, self.x, prob.w, prob.bcs,
                                                  prob.mu_b, self.mu_start, self.comm,
-                                                 max_levels=levels, target=target)
+                                                 max_levels=levels, target=target,
+                                                 counts=self.stats)
             if ok:
                 self.stats["newton_iterations"] += its
                 break
