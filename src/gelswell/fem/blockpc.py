@@ -176,32 +176,43 @@ class FixedStress:
         self.bm = lumped["bm"]
         # kappa at the mu dofs (mu order), 0 on the bath (their rows are mu = g)
         self.kappa_mu = np.where(self.bath, 0.0, (lumped["km"] / lumped["m"])[self.p_of_mu])
+        if not hasattr(self, "scatter"):
+            self._scatters(P)
+            self.r_mu = self.work["mu"][0].duplicate()
+            self.r_u = self.work["u"][0].duplicate()
         self.ksp["u"].setOperators(sub["uu"])
         self.ksp["mu"].setOperators(S)
         for ksp in self.ksp.values():
             ksp.setUp()
-        self.iterations = {"u": 0, "mu": 0}
 
     # ------------------------------------------------------------------ apply ----
+    def _scatters(self, P):
+        """Work vectors of the three fields (with the layouts of their blocks) and the
+        scatters between them and a full vector (PETSc >= 3.19 locks the input of PCApply
+        for reading: no sub-vector views of it)."""
+        full = P.createVecRight()
+        self.work, self.scatter = {}, {}
+        for name, iset, v in (("u", self.is_u, self.sub["uu"].createVecRight()),
+                              ("mu", self.is_mu, self.sub["mm"].createVecRight()),
+                              ("p", self.is_p, self.sub["up"].createVecRight())):
+            self.work[name] = (v, v.duplicate())      # (input part, output part)
+            self.scatter[name] = PETSc.Scatter().create(full, iset, v, None)
+
     def apply(self, pc, x, y):
-        xu, xm, xp = (x.getSubVector(s) for s in (self.is_u, self.is_mu, self.is_p))
-        r_mu = xm.duplicate()
-        r_mu.setArray(xm.getArray() - self.kappa_mu * xp.getArray()[self.p_of_mu])
-        d_mu = xm.duplicate()
+        fwd, rev = PETSc.ScatterMode.FORWARD, PETSc.ScatterMode.REVERSE
+        ins = PETSc.InsertMode.INSERT
+        for name, sc in self.scatter.items():
+            sc.scatter(x, self.work[name][0], ins, fwd)
+        (xu, d_u), (xm, d_mu), (xp, d_p) = (self.work[k] for k in ("u", "mu", "p"))
+        r_mu, r_u = self.r_mu, self.r_u
+        r_mu.setArray(xm.getArray(readonly=True)
+                      - self.kappa_mu * xp.getArray(readonly=True)[self.p_of_mu])
         self.ksp["mu"].solve(r_mu, d_mu)
-        dmu = np.where(self.bath, 0.0, d_mu.getArray())
-        d_p = xp.duplicate()
         mdmu = np.empty_like(self.m)
-        mdmu[self.p_of_mu] = dmu
-        d_p.setArray((xp.getArray() + self.m * mdmu) / self.bm)
-        r_u = xu.duplicate()
+        mdmu[self.p_of_mu] = np.where(self.bath, 0.0, d_mu.getArray(readonly=True))
+        d_p.setArray((xp.getArray(readonly=True) + self.m * mdmu) / self.bm)
         self.sub["up"].mult(d_p, r_u)
         r_u.aypx(-1.0, xu)
-        d_u = xu.duplicate()
         self.ksp["u"].solve(r_u, d_u)
-        for s, v in ((self.is_u, xu), (self.is_mu, xm), (self.is_p, xp)):
-            x.restoreSubVector(s, v)
-        for s, v in ((self.is_u, d_u), (self.is_mu, d_mu), (self.is_p, d_p)):
-            ys = y.getSubVector(s)
-            v.copy(ys)
-            y.restoreSubVector(s, ys)
+        for name, sc in self.scatter.items():
+            sc.scatter(self.work[name][1], y, ins, rev)
