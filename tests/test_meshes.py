@@ -272,6 +272,17 @@ def test_the_block_preconditioner_refuses_a_1d_run(tmp_path):
     assert "for gels on meshes" in one_sentence(r.stderr)
 
 
+def test_a_python_preconditioner_that_does_not_load_is_one_sentence():
+    from petsc4py import PETSc
+
+    from gelswell.fem.solver import solve
+    p, tau, spt = _block_case("axisymmetric", "sphere-axisymmetric-coarse")
+    with pytest.raises(ParameterError, match="names no class that loads"):
+        solve(p, tau, seconds_per_tau=spt, xdmf=False,
+              petsc_options={**BLOCK, "pc_python_type": "gelswell.fem.blockpc.Missing"})
+    assert not [k for k in PETSc.Options().getAll() if k.startswith("gelswell_")]
+
+
 @pytest.mark.mpi
 @pytest.mark.skipif(not UNDER_MPI, reason="needs mpirun -n 2")
 def test_the_block_preconditioner_in_parallel_equals_the_serial_direct_run():

@@ -114,7 +114,8 @@ class FixedStress:
         a = J ** (4.0 / 3.0) / c.n
         b = 1.0 + cl.dmu_mix_dJ(J, c) * a
         test, trial = ufl.split(ufl.TestFunction(W)), ufl.split(ufl.TrialFunction(W))
-        # a low quadrature degree: these are approximations (the Jacobian's is 2 degree_u + 2)
+        # a low quadrature degree: mass matrices of an approximation (P1 x P1, coefficients
+        # of J), not the Jacobian (numerics.quadrature_degree)
         wgt = geom.weight()
         dx = ufl.Measure("dx", domain=prob.msh, metadata={"quadrature_degree": QUADRATURE})
         self.f_mass_kappa = compat.form((a / b) * trial[1] * test[1] * wgt * dx)

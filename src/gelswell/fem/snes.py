@@ -281,9 +281,21 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
     problem.restore_options = restore
     try:
         snes.setFromOptions()
-    except PETSc.Error as exc:
+    except (PETSc.Error, ImportError, AttributeError) as exc:
+        # a python preconditioner whose class does not load: PETSc 3.18 passes the Python
+        # error on, 3.22 turns it into PETSc error -1
+        opts = PETSc.Options()
+        python_type = (opts.getString(OPTIONS_PREFIX + "pc_python_type")
+                       if opts.hasName(OPTIONS_PREFIX + "pc_python_type") else None)
+        if python_type and (not isinstance(exc, PETSc.Error) or exc.ierr == -1):
+            sentence = (f"-{OPTIONS_PREFIX}pc_python_type {python_type} names no class that "
+                        f"loads; gelswell's own is {blockpc.PYTHON_TYPE}.")
+        elif isinstance(exc, PETSc.Error):
+            sentence = petsc_error_sentence(exc)   # before restore(): it lists the options
+        else:
+            raise
         restore()
-        raise ParameterError(petsc_error_sentence(exc)) from None
+        raise ParameterError(sentence) from None
     pc = snes.getKSP().getPC()
     if blockpc.chosen(pc):
         try:
