@@ -65,17 +65,6 @@ def chosen(pc) -> bool:
     return pc.getType() == "python" and isinstance(pc.getPythonContext(), FixedStress)
 
 
-def _owned_sorted(W, i, comm):
-    """(global indices sorted, local positions of the collapsed dofs in that order) of the
-    owned dofs of sub-space ``i``."""
-    imap, bs = W.dofmap.index_map, W.dofmap.index_map_bs
-    parent = np.asarray(W.sub(i).collapse()[1], dtype=np.int64)
-    owned = parent < imap.size_local * bs
-    order = np.argsort(parent[owned], kind="stable")
-    glob = (imap.local_range[0] * bs + parent[owned][order]).astype(PETSc.IntType)
-    return PETSc.IS().createGeneral(glob, comm=comm), np.flatnonzero(owned)[order]
-
-
 class FixedStress:
     """petsc4py python-PC context (see the module docstring).  PETSc creates it from the
     options; :meth:`attach` gives it the problem before the first solve."""
@@ -92,9 +81,9 @@ class FixedStress:
                 "solid); 1-D runs solve their small systems directly.")
         self.prob, self.comm = prob, comm
         W = prob.W
-        self.is_u, _ = _owned_sorted(W, 0, comm)
-        self.is_mu, pos_mu = _owned_sorted(W, 1, comm)
-        self.is_p, pos_p = _owned_sorted(W, 2, comm)
+        self.is_u, _ = compat.sub_index_set(W, 0, comm)
+        self.is_mu, pos_mu = compat.sub_index_set(W, 1, comm)
+        self.is_p, pos_p = compat.sub_index_set(W, 2, comm)
         # mu and p are the same P1 space: collapsed dof k of one is collapsed dof k of the
         # other, at the same vertex and on the same rank; p_of_mu maps mu order -> p order
         inv_p = np.empty_like(pos_p)
@@ -102,10 +91,7 @@ class FixedStress:
         self.p_of_mu = inv_p[pos_mu]
         V_u = W.sub(0).collapse()[0]
         self.bs_u = V_u.dofmap.index_map_bs
-        bath = np.asarray(prob.bath_mu_dofs, dtype=np.int64)
-        imap, bs = W.dofmap.index_map, W.dofmap.index_map_bs
-        bath_glob = imap.local_range[0] * bs + bath[bath < imap.size_local * bs]
-        self.bath = np.isin(self.is_mu.getIndices(), bath_glob)
+        self.bath = np.isin(self.is_mu.getIndices(), compat.owned_global(W, prob.bath_mu_dofs))
 
         # forms of the approximate Schur complement at the current state prob.w
         c, geom = prob.c, prob.geom
@@ -119,12 +105,12 @@ class FixedStress:
         wgt = geom.weight()
         dx = ufl.Measure("dx", domain=prob.msh, metadata={"quadrature_degree": QUADRATURE})
         self.f_mass_kappa = compat.form((a / b) * trial[1] * test[1] * wgt * dx)
-        self.f_m = compat.form(test[2] * wgt * dx)
-        self.f_bm = compat.form(b * test[2] * wgt * dx)
-        self.f_km = compat.form((a / b) * test[2] * wgt * dx)
+        # lumped masses at the p dofs: of 1, of b and of kappa = a / b
+        self.f_lumped = {k: compat.form(coef * test[2] * wgt * dx)
+                         for k, coef in (("m", 1.0), ("bm", b), ("km", a / b))}
         self.M_kappa = compat.create_matrix(self.f_mass_kappa)
-        self.vecs = {k: compat.create_vector(f) for k, f in
-                     (("m", self.f_m), ("bm", self.f_bm), ("km", self.f_km))}
+        self.vecs = {k: compat.create_vector(f) for k, f in self.f_lumped.items()}
+        self.scatter = None       # made at the first set-up (_scatters)
         self.sub = {}
         self.ksp = {}
         for name in ("u", "mu"):
@@ -164,7 +150,7 @@ class FixedStress:
         S.axpy(1.0, mk, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
         sub["S"] = S
         lumped = {}
-        for k, f in (("m", self.f_m), ("bm", self.f_bm), ("km", self.f_km)):
+        for k, f in self.f_lumped.items():
             v = self.vecs[k]
             with v.localForm() as loc:
                 loc.set(0.0)
@@ -177,10 +163,8 @@ class FixedStress:
         self.bm = lumped["bm"]
         # kappa at the mu dofs (mu order), 0 on the bath (their rows are mu = g)
         self.kappa_mu = np.where(self.bath, 0.0, (lumped["km"] / lumped["m"])[self.p_of_mu])
-        if not hasattr(self, "scatter"):
+        if self.scatter is None:
             self._scatters(P)
-            self.r_mu = self.work["mu"][0].duplicate()
-            self.r_u = self.work["u"][0].duplicate()
         self.ksp["u"].setOperators(sub["uu"])
         self.ksp["mu"].setOperators(S)
         for ksp in self.ksp.values():
@@ -198,6 +182,8 @@ class FixedStress:
                               ("p", self.is_p, self.sub["up"].createVecRight())):
             self.work[name] = (v, v.duplicate())      # (input part, output part)
             self.scatter[name] = PETSc.Scatter().create(full, iset, v, None)
+        self.r_mu = self.work["mu"][0].duplicate()
+        self.r_u = self.work["u"][0].duplicate()
 
     def apply(self, pc, x, y):
         fwd, rev = PETSc.ScatterMode.FORWARD, PETSc.ScatterMode.REVERSE

@@ -190,15 +190,30 @@ def component_dofs(W, i: int, j: int, fdim: int, facets):
     return np.asarray(parent)[owned], xs[owned]
 
 
+def owned_global(W, dofs) -> np.ndarray:
+    """Global (PETSc) indices of those of the local dofs ``dofs`` of ``W`` that this rank
+    owns, in their order."""
+    imap, bs = W.dofmap.index_map, W.dofmap.index_map_bs
+    dofs = np.asarray(dofs, dtype=np.int64)
+    return (imap.local_range[0] * bs + dofs[dofs < imap.size_local * bs]).astype(PETSc.IntType)
+
+
 def field_index_set(W, subs, comm):
     """PETSc index set (global numbering) of the dofs of the sub-spaces ``subs`` that this
     rank owns: a field of a field-split preconditioner."""
-    imap, bs = W.dofmap.index_map, W.dofmap.index_map_bs
     dofs = np.sort(np.concatenate([np.asarray(W.sub(i).collapse()[1], dtype=np.int64)
                                    for i in subs]))
-    dofs = dofs[dofs < imap.size_local * bs]
-    return PETSc.IS().createGeneral((imap.local_range[0] * bs + dofs).astype(PETSc.IntType),
-                                    comm=comm)
+    return PETSc.IS().createGeneral(owned_global(W, dofs), comm=comm)
+
+
+def sub_index_set(W, i: int, comm):
+    """(index set, positions): :func:`field_index_set` of the one sub-space ``i``, and the
+    positions in ``W.sub(i).collapse()``'s numbering of its entries (the owned dofs of the
+    collapsed space, in the index set's order)."""
+    parent = np.asarray(W.sub(i).collapse()[1], dtype=np.int64)
+    pos = np.flatnonzero(parent < W.dofmap.index_map.size_local * W.dofmap.index_map_bs)
+    pos = pos[np.argsort(parent[pos], kind="stable")]
+    return PETSc.IS().createGeneral(owned_global(W, parent[pos]), comm=comm), pos
 
 
 def zero_bc(W, i: int, dofs):

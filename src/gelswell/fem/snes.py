@@ -193,9 +193,10 @@ def set_default_options(prefix: str, defaults: dict, overrides: dict | None):
 #: options that PETSc reads only when the first step is solved (checked at the end of the run):
 #: the factorisation's, and those of the sub-solvers and preconditioners set up at the first
 #: solve (an iterative solver, docs/meshes.md)
-LATE_OPTIONS = ("mat_", "sub_", "pc_hypre_", "pc_gamg_", "mg_", "pc_fieldsplit_",
-                "fieldsplit_", "fs_u_pc_hypre_", "fs_u_pc_gamg_", "fs_u_mg_", "fs_mu_pc_hypre_",
-                "fs_mu_pc_gamg_", "fs_mu_mg_")
+_LATE_PC = ("pc_hypre_", "pc_gamg_", "mg_")
+LATE_OPTIONS = (("mat_", "sub_", *_LATE_PC, "pc_fieldsplit_", "fieldsplit_")
+                + tuple(f"{blockpc.PREFIX}{block}_{o}" for block in blockpc.INNER_DEFAULTS
+                        for o in _LATE_PC))
 #: the direct preconditioners: the default factorisation package (MUMPS) applies to them only
 DIRECT = ("lu", "cholesky")
 #: serial 1-D runs: PETSc's own LU in the natural (banded) order of the dofs, about twice as
@@ -223,7 +224,7 @@ def _defaults(overrides: dict | None, serial_1d: bool = False, mesh: bool = Fals
     pc = (overrides or {}).get("pc_type") or (opts.getString(OPTIONS_PREFIX + "pc_type")
                                               if opts.hasName(OPTIONS_PREFIX + "pc_type")
                                               else "lu")
-    if str(pc) == "python":   # the block preconditioner (fem/blockpc.py): FGMRES around it
+    if str(pc) == "python":   # a python PC, such as the block one (fem/blockpc.py): FGMRES
         out.update({k: v for k, v in blockpc.OUTER_DEFAULTS.items() if not chose(k)})
     elif mesh and not chose("ksp_type"):
         out.update(MESH_OPTIONS)
