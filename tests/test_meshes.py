@@ -272,7 +272,7 @@ def test_the_block_preconditioner_refuses_a_1d_run(tmp_path):
     assert "for gels on meshes" in one_sentence(r.stderr)
 
 
-def test_a_python_preconditioner_that_does_not_load_is_one_sentence():
+def test_a_python_preconditioner_that_does_not_load_or_a_bad_inner_option_is_one_sentence():
     from petsc4py import PETSc
 
     from gelswell.fem.solver import solve
@@ -280,6 +280,11 @@ def test_a_python_preconditioner_that_does_not_load_is_one_sentence():
     with pytest.raises(ParameterError, match="names no class that loads"):
         solve(p, tau, seconds_per_tau=spt, xdmf=False,
               petsc_options={**BLOCK, "pc_python_type": "gelswell.fem.blockpc.Missing"})
+    assert not [k for k in PETSc.Options().getAll() if k.startswith("gelswell_")]
+    # an unknown type for one of its inner solvers: PETSc's refusal, naming the option
+    with pytest.raises(ParameterError, match="PETSc refused .*-gelswell_fs_u_pc_type nonsense"):
+        solve(p, tau, seconds_per_tau=spt, xdmf=False,
+              petsc_options={**BLOCK, "fs_u_pc_type": "nonsense"})
     assert not [k for k in PETSc.Options().getAll() if k.startswith("gelswell_")]
 
 

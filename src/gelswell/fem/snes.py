@@ -299,8 +299,12 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
         raise ParameterError(sentence) from None
     pc = snes.getKSP().getPC()
     if blockpc.chosen(pc):
-        try:
+        try:   # its inner solvers read their options here
             pc.getPythonContext().attach(prob, comm, OPTIONS_PREFIX)
+        except PETSc.Error as exc:
+            sentence = petsc_error_sentence(exc)
+            restore()
+            raise ParameterError(sentence) from None
         except ParameterError:
             restore()
             raise
