@@ -46,11 +46,12 @@ HOURS = np.array([0.5, 1, 2, 5, 10, 15])
 CASES = ("free", "membrane-1.14MPa", "membrane-2.24MPa")
 FEM_SET = [(30, 60), (60, 120), (120, 240), (240, 480)]     # (n_elements, n_steps)
 FD_SET = [(50, 60), (100, 120), (200, 240), (400, 480)]     # (n_points, n_steps)
-FEM_ADAPTIVE_SET = [(30, 1e-3), (60, 1e-3), (60, 3e-4), (120, 3e-4), (120, 1e-4),
-                    (120, 3e-5), (240, 3e-5)]               # (n_elements, time_tol)
+FEM_ADAPTIVE_SET = [(20, 1e-3), (20, 5e-4), (30, 1e-3), (30, 5e-4), (40, 1e-3), (40, 5e-4),
+                    (60, 3e-4), (120, 3e-4), (120, 1e-4), (120, 3e-5),
+                    (240, 3e-5)]                            # (n_elements, time_tol)
 FD_ADAPTIVE_SET = [(100, 1e-3), (200, 3e-4), (200, 1e-4), (400, 1e-4), (400, 3e-5)]
-PEER_SET = [(50, 1e-4), (100, 1e-4), (100, 1e-5), (200, 1e-5), (200, 1e-6),
-            (400, 1e-6)]                                     # (cells, rtol)
+PEER_SET = [(50, 1e-4), (70, 1e-4), (100, 1e-4), (150, 1e-4), (100, 1e-5), (150, 1e-5),
+            (200, 1e-5), (200, 1e-6), (400, 1e-6)]          # (cells, rtol)
 TARGETS = (1e-4, 1e-3)
 FIGURE = Path(__file__).resolve().parents[1] / "docs" / "figures" / "work_precision.png"
 

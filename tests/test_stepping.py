@@ -57,11 +57,14 @@ def _run(solver, tol, name="membrane-2.24MPa", **extra):
 
 @pytest.mark.parametrize("solver", ["fem", "fd"])
 def test_the_error_follows_time_tol(solver):
+    """10x tighter than the default (3e-4 -> 3e-5): the time error falls at least 5-fold
+    (measured on these meshes: 6.4 FEM, 6.6 FD).  The error goes about as time_tol^0.75;
+    from 1e-3 to 1e-4 the measured ratios are 5.0 (FEM) and 5.3 (FD)."""
     ref = _run(solver, 1e-6).stretch_at(HOURS * 3600)
     errs = [np.max(np.abs(_run(solver, tol).stretch_at(HOURS * 3600) / ref - 1))
-            for tol in (1e-3, 1e-4)]
+            for tol in (3e-4, 3e-5)]
     assert errs[0] / errs[1] >= 5, errs
-    assert errs[0] < 1e-3, errs
+    assert errs[0] < 1e-4, errs
 
 
 @pytest.mark.parametrize("solver", ["fem", "fd"])
@@ -136,3 +139,45 @@ def test_newton_accepted_early_gives_the_results_of_newton_to_round_off(name, mo
     uptake = full.water_uptake[-1]
     assert np.max(np.abs(full.flux_integral - full.water_uptake)) < 1e-10 * uptake
     assert np.max(np.abs(early.flux_integral - early.water_uptake)) < 2e-5 * uptake
+
+
+def test_a_coarse_mesh_starts_without_newton_failures(monkeypatch):
+    """Adaptive 1-D runs start with a step of at least the surface cell's thickness squared
+    (fem/solver.py FemRun._first_step; 30 cells: 1.2e-6 instead of 1e-8).  From 1e-8 the
+    first step of 30 cells has no solution with J > 1 and doubles five times, for 524
+    failed Newton iterations and about 11000 guard halvings: more than the rest of the run.
+    The reference is the same run with numerics.first_step as it is: the stretch at
+    0.5-15 h agrees to a tenth of the run's time error (measured 6.5e-6 and 7.3e-6,
+    against a time error of about 8e-5)."""
+    import gelswell.fem.solver as fem_solver
+    for name in ("free", "membrane-2.24MPa"):
+        new = _run("fem", 5e-4, name)
+        assert new.stats["first_step"] == pytest.approx((1 / 30) ** 4, rel=1e-12)
+        assert new.stats.get("newton_iterations_failed", 0) == 0
+        assert new.stats["rejected"] == 0 and new.stats["newton_step_halvings"] == 0
+        with monkeypatch.context() as m:
+            m.setattr(fem_solver.FemRun, "_first_step", lambda self: self.num.first_step)
+            old = _run("fem", 5e-4, name)
+        assert old.stats["newton_iterations_failed"] > 100 and old.stats["rejected"] >= 3
+        T = HOURS * 3600
+        assert np.max(np.abs(new.stretch_at(T) / old.stretch_at(T) - 1)) < 2e-5
+
+
+def test_newton_from_a_poor_predictor_restarts_from_the_last_state_at_once():
+    """With steps up to the time reached (numerics.max_step_ratio 1), the quadratic
+    predictor is a poor start while the swelling front crosses the surface cells: Newton from
+    it gives up at the first update that leaves the physical states (or after
+    fem.snes.PREDICTOR_MAX_IT iterations) and the step restarts from the last state.
+    Measured: 7 (free) and 3 (2.24 MPa) failed iterations and no guard halvings; before,
+    each such step spent snes_max_it = 30 iterations and about 750 halvings.  The stretch
+    agrees with the run of steps up to half the time reached (the default) to a tenth of
+    the time error (measured 7.4e-6 and 2.6e-6)."""
+    from gelswell.fem.snes import PREDICTOR_MAX_IT
+    for name in ("free", "membrane-2.24MPa"):
+        res = _run("fem", 5e-4, name, **{"numerics.max_step_ratio": 1.0})
+        failed = res.stats.get("newton_iterations_failed", 0)
+        assert 0 < failed <= 2 * PREDICTOR_MAX_IT, res.stats
+        assert res.stats["newton_step_halvings"] == 0 and res.stats["rejected"] == 0
+        ref = _run("fem", 5e-4, name)
+        T = HOURS * 3600
+        assert np.max(np.abs(res.stretch_at(T) / ref.stretch_at(T) - 1)) < 2e-5

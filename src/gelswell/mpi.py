@@ -13,6 +13,12 @@ def world():
     return MPI.COMM_WORLD
 
 
+def allreduce(comm, value, op):
+    """``comm.allreduce(value, op)``, without the call on one process (where it is the
+    identity; it costs about 10 us, and the step loop makes several per Newton iteration)."""
+    return value if comm.size == 1 else comm.allreduce(value, op=op)
+
+
 def is_root(comm=None) -> bool:
     """True on rank 0 (and in a serial run)."""
     try:

@@ -291,7 +291,9 @@ def xdmf_file(comm, path: str):
 def assemble_scalar(comm, compiled_form) -> float:
     """Global value of a compiled 0-form."""
     from mpi4py import MPI
-    return comm.allreduce(fem.assemble_scalar(compiled_form), op=MPI.SUM)
+
+    from gelswell.mpi import allreduce
+    return allreduce(comm, fem.assemble_scalar(compiled_form), MPI.SUM)
 
 
 def create_vector(form) -> PETSc.Vec:

@@ -15,6 +15,7 @@ from petsc4py import PETSc
 from gelswell.errors import ParameterError
 from gelswell.fem import blockpc, compat
 from gelswell.fem.petsc_options import unused as unused_options
+from gelswell.mpi import allreduce
 
 OPTIONS_PREFIX = "gelswell_"
 #: Newton iterates keep J above 1 + GUARD_FRACTION (J0 - 1) (see DomainGuard)
@@ -82,13 +83,18 @@ class DomainGuard:
         self.J_floor = J_floor
         self.comm = comm
         self.halvings = 0
+        # strict: an unphysical full step is not halved but refused (the update zeroed and
+        # ``refused`` set, which AdaptiveNewtonTest reports as a failure): Newton from the
+        # adaptive loop's predictor gives up at once and restarts from the last state
+        self.strict = False
+        self.refused = False
 
     def min_J(self) -> float:
         vals = compat.eval_expression(self.expr, self.msh, self.cells)
         local = float(np.min(vals)) if vals.size else np.inf
         if not np.isfinite(local):
             local = -np.inf
-        return self.comm.allreduce(local, op=MPI.MIN)
+        return allreduce(self.comm, local, MPI.MIN)
 
     def __call__(self, x, y):
         alpha = 1.0
@@ -98,6 +104,10 @@ class DomainGuard:
             tv.axpy(-alpha, y)
             tv.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
             if self.min_J() > self.J_floor:
+                break
+            if self.strict:
+                self.refused = True
+                alpha = 0.0
                 break
             alpha *= 0.5
             self.halvings += 1
@@ -112,6 +122,13 @@ ACCEPT_RESIDUAL_DROP = 1e-3
 #: ratio (Newton's quadratic convergence), is below this fraction of the step's error
 #: tolerance (AdaptiveNewtonTest)
 ACCEPT_ERROR_FRACTION = 1e-2
+
+
+#: Newton from the adaptive loop's predictor gives up after this many iterations, or at
+#: once when a full update leaves the physical states (DomainGuard.strict), and the step
+#: restarts from the last state (a poor extrapolation, e.g. while the front crosses a cell,
+#: otherwise costs snes_max_it iterations of up to 40 guard halvings each)
+PREDICTOR_MAX_IT = 6
 
 
 class AdaptiveNewtonTest:
@@ -143,6 +160,8 @@ class AdaptiveNewtonTest:
         _, _, fnorm = norms
         if not np.isfinite(fnorm):
             return R.DIVERGED_FNORM_NAN
+        if self.guard.refused:
+            return R.DIVERGED_LINE_SEARCH
         if it == 0:
             self._f0 = self._f_prev = fnorm
             self._halvings = self.guard.halvings
@@ -161,7 +180,7 @@ class AdaptiveNewtonTest:
             if left * (fnorm / f_prev) <= ACCEPT_ERROR_FRACTION:
                 self.accepted_early += 1
                 return R.CONVERGED_SNORM_RELATIVE
-        if it >= self.max_it:
+        if it >= (min(self.max_it, PREDICTOR_MAX_IT) if self.guard.strict else self.max_it):
             return R.DIVERGED_MAX_IT
         return R.CONVERGED_ITERATING
 
@@ -339,7 +358,7 @@ def snes_solve(snes, x, w, bcs, comm, counts: dict | None = None):
     ok = reason > 0 and np.isfinite(snes.getFunctionNorm())
     if ok:
         w.x.scatter_forward()
-        ok = bool(comm.allreduce(np.all(np.isfinite(w.x.array)), op=MPI.LAND))
+        ok = bool(allreduce(comm, np.all(np.isfinite(w.x.array)), MPI.LAND))
     return ok, reason, snes.getIterationNumber()
 
 

@@ -8,6 +8,7 @@ says at which time, and the partial result is saved.
 """
 from __future__ import annotations
 
+import math
 import shutil
 import time as _time
 from pathlib import Path
@@ -86,6 +87,7 @@ class FemRun:
             self.newton_test = AdaptiveNewtonTest(self.num, self.guard)
             self.snes.setConvergenceTest(self.newton_test)
         self.tau_end = float(tau_end)
+        self.first_step = self._first_step()
         self.grid = (np.array([0.0, self.num.first_step, tau_end]) if self.adaptive
                      else time_grid(tau_end, self.num.n_steps, self.num.first_step))
         if profile_tau is None:
@@ -232,10 +234,16 @@ class FemRun:
         levels = 2 if (self.adaptive and may_merge) else 5
         for x0 in starts:
             prob.w.x.array[:] = x0
-            ok, reason, its = continuation_solve(self.snes, self.x, prob.w, prob.bcs,
-                                                 prob.mu_b, self.mu_start, self.comm,
-                                                 max_levels=levels, target=target,
-                                                 counts=self.stats)
+            # from the predictor: give up early, the last state is the fallback
+            self.guard.strict = self.newton_test is not None and x0 is guess
+            self.guard.refused = False
+            try:
+                ok, reason, its = continuation_solve(self.snes, self.x, prob.w, prob.bcs,
+                                                     prob.mu_b, self.mu_start, self.comm,
+                                                     max_levels=levels, target=target,
+                                                     counts=self.stats)
+            finally:
+                self.guard.strict = self.guard.refused = False
             if ok:
                 self.stats["newton_iterations"] += its
                 break
@@ -275,7 +283,15 @@ class FemRun:
         (stepping.march_adaptive)."""
         if self.built.weights is None:
             self.built.weights = self._displacement_weights()
+            self.built.weights_sum = float(np.sum(self.built.weights[1]))
         d, w = self.built.weights
+        if self.comm.size == 1:   # the same sums without the MPI reductions (a few us each)
+            if not d.size:
+                return 0.0
+            ed = est[d]
+            scale = max(float(np.abs(x_new[d]).max()), float(np.abs(x_old[d]).max()),
+                        self.u_size)
+            return math.sqrt(float(np.dot(w, ed * ed)) / self.built.weights_sum) / scale
         local = np.zeros(3)
         if d.size:
             local[:] = (np.sum(w * est[d] ** 2), np.sum(w),
@@ -342,11 +358,27 @@ class FemRun:
             f" {words[0].upper()}{words[1:]}; a preswollen gel, larger material.J0, stays "
             "below it (docs/meshes.md).")
 
+    def _first_step(self) -> float:
+        """The first step of adaptive 1-D runs: ``numerics.first_step``, but at least the
+        surface cell's thickness squared (tau units; at most 1e-3 of the end time).  A
+        first step much shorter than that swells a layer thinner than the surface cell, for
+        which the discrete step has no solution with J > 1; Newton then fails and the step
+        doubles until it works (:data:`gelswell.stepping.MAX_MERGES`), which on a coarse
+        mesh cost more than the rest of the run (30 cells: 524 failed Newton iterations).
+        The default mesh (120 cells, grading 2: 4.8e-9) keeps 1e-8; the error control
+        takes over from the third step either way.  Geometric steps and meshes keep
+        ``numerics.first_step``."""
+        fs = float(self.num.first_step)
+        if not self.adaptive or self.on_mesh:
+            return fs
+        h = (1.0 / self.num.n_elements) ** self.num.grading   # problem.graded_mesh
+        return max(fs, min(h * h, 1e-3 * self.tau_end))
+
     # ---- the run ----
     def _march(self, bar, start) -> None:
         num = self.num
         if self.adaptive:
-            march_adaptive(self.tau_end, first_step=num.first_step, tol=num.time_tol,
+            march_adaptive(self.tau_end, first_step=self.first_step, tol=num.time_tol,
                            theta=num.theta, n_startup=num.n_startup,
                            max_cutbacks=num.max_cutbacks, stepper=self, accept=self.accept,
                            give_up=self.give_up, stats=self.stats, outputs=self.profile_tau,
