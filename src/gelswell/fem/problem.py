@@ -71,6 +71,7 @@ class MixedProblem:
     mu_b: fem.Constant | None = None       # bath value of mu (0 but inside a continuation)
     bath_mu_dofs: np.ndarray | None = None
     facet_tags: object = None                # the named boundaries' facet tags
+    unit_initial: tuple | None = None        # 1-D: the interpolants of rho and 1 (initial_state)
 
     @property
     def msh(self):
@@ -175,9 +176,19 @@ def initial_state(prob: MixedProblem, params: Parameters) -> float:
         prob.w_n.sub(0).interpolate(prob.geom.initial_displacement)
         p0 = float(cl.pore_pressure(J0, mu0, cl.Coefficients.from_parameters(params)))
         prob.w_n.sub(2).interpolate(lambda x: np.full(x.shape[1], p0))
+        prob.w_n.sub(1).interpolate(lambda x: np.full(x.shape[1], mu0))
     else:
-        prob.w_n.sub(0).interpolate(lambda x: (lam0 - 1.0) * x[0])
-    prob.w_n.sub(1).interpolate(lambda x: np.full(x.shape[1], mu0))
+        # u = (lam0 - 1) rho and mu = mu0 are linear in (lam0 - 1, mu0): the interpolants
+        # of rho and of 1, made once per discretisation (a reused one, fem/reuse.py), scaled
+        if prob.unit_initial is None:
+            prob.w_n.x.array[:] = 0.0
+            prob.w_n.sub(0).interpolate(lambda x: x[0])
+            u_unit = prob.w_n.x.array.copy()
+            prob.w_n.x.array[:] = 0.0
+            prob.w_n.sub(1).interpolate(lambda x: np.ones(x.shape[1]))
+            prob.unit_initial = (u_unit, prob.w_n.x.array.copy())
+        u_unit, mu_unit = prob.unit_initial
+        prob.w_n.x.array[:] = (lam0 - 1.0) * u_unit + mu0 * mu_unit
     prob.w_n.x.scatter_forward()
     prob.w.x.array[:] = prob.w_n.x.array
     return mu0

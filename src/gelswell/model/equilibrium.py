@@ -21,6 +21,7 @@ since its final state is not homogeneous (docs/meshes.md).
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -131,7 +132,20 @@ def equilibrium_stretch(c: cl.Coefficients, lam_max: float = 1e3, shape: str = "
 
 
 def solve(params: Parameters) -> EquilibriumState:
-    """The final homogeneous state of ``params``, SI units."""
+    """The final homogeneous state of ``params``, SI units (kept for the last parameter
+    sets: a run asks for it three times, about 1 ms each)."""
+    try:
+        return _solve_kept(params)
+    except TypeError:   # unhashable parameters (a hand-made object): solve afresh
+        return _solve(params)
+
+
+@functools.lru_cache(maxsize=64)
+def _solve_kept(params: Parameters) -> EquilibriumState:
+    return _solve(params)
+
+
+def _solve(params: Parameters) -> EquilibriumState:
     c = cl.Coefficients.from_parameters(params)
     shape = reference_shape(params.geometry.shape)
     l0 = params.material.J0 ** (1.0 / 3.0)
