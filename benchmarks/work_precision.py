@@ -12,8 +12,10 @@ geometric steps, and the peer (benchmarks/peer_bdf.py).  Every refinement of a g
 step count keeps the growth rate of the 0.2.0 default grid (240 steps, first step 1e-8), as
 benchmarks/bench_fem.py does; adaptive runs land on the six times (their output times).
 Wall time: in-process, after one warm-up run per solver and preset (so the FEM's JIT compile is
-not counted), best of 3; "first" is the first of the 3 (for the FEM: the run that builds the
-discretisation of that mesh, the later ones reuse it).  The ratios at matched error come
+not counted), best of 3 rounds, each round running every method and setting once (interleaved,
+so that a slow stretch of the machine does not fall on one method); "first" is the first
+round's (for the FEM: the run that builds the discretisation of that mesh, the later ones
+reuse it).  The ratios at matched error come
 from piecewise-linear interpolation of log(wall) against log(error) along each method's
 Pareto front (outside the measured range the cheapest (dearest) setting's time is given as a
 bound, ``<=`` (``>``), and so is the ratio).
@@ -41,6 +43,12 @@ from gelswell.stepping import growth_rate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import peer_bdf  # noqa: E402
+
+from gelswell.fem import reuse  # noqa: E402
+
+#: the interleaved rounds (measure) visit 11 FEM and 4 FEM-0.2 meshes in turn: every one
+#: keeps its discretisation, as the repeated runs of one setting would (fem/reuse.py)
+reuse.MAX_ENTRIES = 32
 
 HOURS = np.array([0.5, 1, 2, 5, 10, 15])
 CASES = ("free", "membrane-1.14MPa", "membrane-2.24MPa")
@@ -128,18 +136,6 @@ RUNNERS = {"FEM": (fem_adaptive, FEM_ADAPTIVE_SET), "FEM-0.2": (fem_run, FEM_SET
            "peer": (peer_run, PEER_SET)}
 
 
-def best_of(fn, repeats):
-    """(best wall time, first wall time, output)."""
-    best, first, out = math.inf, None, None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        wall = time.perf_counter() - t0
-        first = wall if first is None else first
-        best = min(best, wall)
-    return best, first, out
-
-
 def at_error(points, target):
     """Wall time at ``target`` error on the log-log Pareto front: (wall, kind), kind "=" when
     interpolated, "<=" when even the cheapest setting is more accurate (its wall time is an
@@ -188,29 +184,50 @@ def reference(p, quick):
 
 
 def measure(quick, repeats):
+    """The rows of every preset, method and setting.  The repeats are interleaved: each
+    round runs every method and setting once (after one warm-up run per method), and a
+    setting's wall time is its best over the rounds.  The machine's speed drifts by up to
+    1.6x over a minute (a virtual machine: a FEM setting measured 0.046 s in one stretch and
+    0.073 s in the next, the peer alike), and timing one method after the other let such a
+    stretch fall on one method only."""
     rows = []
     for name in CASES:
         p = preset(name)
         ref, spline, cross, t_ref, rs = reference(p, quick)
         print(f"# {name}: reference FEM {rs[0]} cells / {rs[1]} steps ({t_ref:.1f} s), "
               f"FD {rs[2]} points / {rs[1]} steps differs by {cross:.2e}", flush=True)
-        for method, (fn, settings) in RUNNERS.items():
+        cases = [(method, fn, s) for method, (fn, settings) in RUNNERS.items()
+                 for s in settings]
+        for fn, settings in RUNNERS.values():
             fn(p, *settings[0])                           # warm-up (JIT, caches)
-            for s in settings:
+        walls = {i: [] for i in range(len(cases))}
+        outs, failed = {}, {}
+        for _ in range(repeats):
+            for i, (method, fn, s) in enumerate(cases):
+                if i in failed:
+                    continue
+                t0 = time.perf_counter()
                 try:
-                    wall, first, (lam, hist, stats) = best_of(lambda: fn(p, *s), repeats)
-                    err = float(np.max(np.abs(lam - ref) / ref))
-                    err_steps = step_error(hist, spline)
+                    outs[i] = fn(p, *s)
                 except Exception as exc:  # a coarse setting that fails is a data point too
-                    print(f"#   {method} {s} failed: {exc}", flush=True)
-                    wall, err, err_steps, stats = math.nan, math.nan, math.nan, {}
-                    first = math.nan
-                rows.append({"preset": name, "method": method, "setting": list(s),
-                             "wall_s": wall, "first_wall_s": first, "error": err,
-                             "error_at_steps": err_steps,
-                             "reference_cross_fd": cross, "stats": stats})
-                print(f"#   {method} {s}: {wall:.3f} s, {err:.2e} ({err_steps:.2e} at steps) "
-                      f"{stats}", flush=True)
+                    failed[i] = exc
+                    continue
+                walls[i].append(time.perf_counter() - t0)
+        for i, (method, fn, s) in enumerate(cases):
+            if i in failed:
+                print(f"#   {method} {s} failed: {failed[i]}", flush=True)
+                wall, first, err, err_steps, stats = (math.nan,) * 4 + ({},)
+            else:
+                lam, hist, stats = outs[i]
+                wall, first = min(walls[i]), walls[i][0]
+                err = float(np.max(np.abs(lam - ref) / ref))
+                err_steps = step_error(hist, spline)
+            rows.append({"preset": name, "method": method, "setting": list(s),
+                         "wall_s": wall, "first_wall_s": first, "error": err,
+                         "error_at_steps": err_steps,
+                         "reference_cross_fd": cross, "stats": stats})
+            print(f"#   {method} {s}: {wall:.3f} s, {err:.2e} ({err_steps:.2e} at steps) "
+                  f"{stats}", flush=True)
     return rows
 
 
@@ -274,8 +291,10 @@ def figure(rows, path):
         ax.set_xlabel("worst rel. error of the surface stretch, 0.5-15 h")
         ax.grid(True, which="both", lw=0.3)
     axes[0].set_ylabel("wall time, s (best of 3)")
-    axes[0].legend()
-    fig.tight_layout()
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8,
+               frameon=False)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     print(f"figure: {path}")
