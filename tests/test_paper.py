@@ -1,8 +1,8 @@
 """``gelswell paper --quick``: figures, tables and the numbers the paper reports.
 
-The module's run uses ``--stepping geometric``, the time grid of version 0.2.0, so that its
-table can be compared with 0.2.0's to round-off; the default (adaptive) steps are compared
-with it in :func:`test_adaptive_steps_give_the_same_table`."""
+The module's run uses ``--stepping geometric``, the time grid of version 0.2.0 (also the
+default of the six cases), so that its table can be compared with 0.2.0's to round-off;
+adaptive steps are compared with it in :func:`test_adaptive_steps_give_the_same_table`."""
 from __future__ import annotations
 
 import json
@@ -43,7 +43,8 @@ def test_adaptive_steps_give_the_same_table(table, tmp_path):
     """The default (adaptive) steps against the geometric grid of the module's run: the
     stretches and stresses within 1e-3, the rows read off the sampling within 2e-2
     (docs/performance.md: at the default resolution, 2e-4 and 1e-3)."""
-    rc = cli.main(["paper", "--quick", "--quiet", "--no-fig7", "--out", str(tmp_path)])
+    rc = cli.main(["paper", "--quick", "--quiet", "--no-fig7", "--stepping", "adaptive",
+                   "--out", str(tmp_path)])
     assert rc == 0
     new = figures.read_table(tmp_path / "paper_table.csv")
     compared = 0
@@ -57,6 +58,25 @@ def test_adaptive_steps_give_the_same_table(table, tmp_path):
         assert abs(x / ref - 1) < tol, (key, x, ref)
         compared += 1
     assert compared >= 20
+
+
+def test_the_default_table_is_that_of_the_geometric_grid(table, tmp_path):
+    """Without --stepping the six cases run on version 0.2.0's geometric grid
+    (studies/paper/make.py CASES_STEPPING): the table equals the module's
+    ``--stepping geometric`` run to round-off (PETSc's LU here, MUMPS there: the histories
+    agree to about 1e-11, which the Tanaka-Fillmore fits amplify to 1.7e-8)."""
+    rc = cli.main(["paper", "--quick", "--quiet", "--no-fig7", "--out", str(tmp_path)])
+    assert rc == 0
+    new = figures.read_table(tmp_path / "paper_table.csv")
+    compared = 0
+    for key, row in new.items():
+        x, ref = row["computed"], table.get(key, {}).get("computed")
+        if isinstance(x, float) and isinstance(ref, float) and ref != 0 and x == x:
+            assert abs(x / ref - 1) < 1e-6, (key, x, ref)
+            compared += 1
+    assert compared >= 20
+    summary = json.loads((tmp_path / "free" / "summary.json").read_text())
+    assert summary["stats"]["steps"] == 120
 
 
 @pytest.fixture(scope="module")

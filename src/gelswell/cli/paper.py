@@ -40,11 +40,12 @@ def add(subparsers) -> None:
     q.add_argument("--out", default=str(Path("results") / "paper"), metavar="DIR",
                    help="output folder (default results/paper)")
     q.add_argument("--quick", action="store_true",
-                   help="reduced resolution (n_elements=120, time_tol=1e-3; with --stepping "
-                   "geometric n_steps=120)")
+                   help="reduced resolution (adaptive runs n_elements=120, time_tol=1e-3; "
+                   "geometric ones n_steps=120)")
     q.add_argument("--stepping", choices=("adaptive", "geometric"), default=None,
-                   help="time steps of every run (default: adaptive, numerics.stepping); "
-                   "geometric gives the results of version 0.2.0")
+                   help="time steps of every run (default: the six cases of the figures and "
+                   "the table geometric, version 0.2.0's grid, so that the table is 0.2.0's "
+                   "to round-off; the Fig. 7 sweep adaptive)")
     q.add_argument("--quiet", action="store_true", help="no progress output")
     q.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="processes for the Fig. 7 cases (default 1)")

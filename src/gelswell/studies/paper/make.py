@@ -37,6 +37,14 @@ def make_figures(results: Mapping[str, SwellingResult], out: str | Path) -> list
     return paths
 
 
+#: the time steps of the six cases that the figures and the table are made from when
+#: ``stepping`` is not given: version 0.2.0's geometric grid, so that the table is 0.2.0's to
+#: round-off (its rows read at early times and its fits move by up to 4e-3 with the grid, and
+#: neither grid is the closer to a converged run on all of them: docs/paper.md); the Fig. 7
+#: sweep runs with the default (adaptive) steps
+CASES_STEPPING = "geometric"
+
+
 def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
                progress: bool = True, fig7: bool = True, jobs: int = 1,
                stepping: str | None = None, background: bool | None = None) -> dict:
@@ -47,14 +55,16 @@ def make_paper(out: str | Path = "results/paper", *, quick: bool = False,
     (``background``; None: when there is more than one CPU and no mpirun,
     :class:`gelswell.studies.drawing.Drawer`).  Returns ``results``, ``constant_chi`` (the
     runs), ``tf`` (the fits) and ``paths`` (the files written; figures and table on the root
-    rank only)."""
+    rank only).  ``stepping`` (adaptive or geometric) sets the time steps of every run;
+    None: :data:`CASES_STEPPING` for the six cases, the default for Fig. 7."""
     out = Path(out)
     root = is_root()
+    cases_stepping = stepping or CASES_STEPPING
     with Drawer(background) as drawer:
-        results = run_cases(out, quick=quick, progress=progress, stepping=stepping)
+        results = run_cases(out, quick=quick, progress=progress, stepping=cases_stepping)
         figs36 = drawer.submit(make_figures, results, out) if root else None
         cchi = run_cases(out, quick=quick, progress=progress, cases=CONSTANT_CHI_CASES,
-                         stepping=stepping)
+                         stepping=cases_stepping)
         made7 = {}
         if fig7:
             from gelswell.studies.paper.fig7 import paper_fig7
