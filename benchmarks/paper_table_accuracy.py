@@ -2,11 +2,12 @@
 (docs/paper.md, docs/performance.md).
 
 Runs the paper's six cases (the three cases and their constant-chi variants, to 20 h) three
-times: at the default settings (adaptive steps), on 0.2.0's grid (``numerics.stepping =
-geometric``, 240 steps) and converged (960 cells, 1920 geometric steps: the reference), and
-prints, for every numeric row of the table, the relative differences
+times: at the presets' default settings (adaptive steps, ``gelswell paper --stepping
+adaptive``), on 0.2.0's grid (``numerics.stepping = geometric``, 240 steps: what
+``gelswell paper`` runs them on by default) and converged (960 cells, 1920 geometric steps:
+the reference), and prints, for every numeric row of the table, the relative differences
 
-* 0.3.0 (default runs, the table as written) against the converged reference;
+* 0.3.0 (adaptive runs) against the converged reference;
 * 0.2.0 (geometric runs, linear interpolation between the steps, as 0.2.0 computed it)
   against the reference;
 * 0.3.0 against 0.2.0 (the issue's "within 2e-4 of today's").
