@@ -345,8 +345,10 @@ class FemRun:
         return (f"SNES did not converge at tau = {tau:.6g} "
                 f"(t = {tau * self.seconds_per_tau / 3600:.6g} h) after "
                 f"{self.num.max_cutbacks} step halvings (last step {dt:.3g}, reason "
-                f"{reason}); the result up to that time is kept{where}. Try a smaller "
-                "numerics.first_step, "
+                f"{reason}); the result up to that time is kept{where}. Try "
+                # (a first step raised to the surface cell's, _first_step, does not shrink)
+                + ("a smaller numerics.first_step, "
+                   if self.first_step == self.num.first_step else "")
                 + ("a smaller numerics.time_tol" if self.adaptive else "more numerics.n_steps")
                 + " or a finer mesh "
                 + ("at the bath (geometry.mesh), or numerics.bath_ramp (docs/meshes.md)."
