@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import fresh_env, gelswell_process, one_sentence
+from conftest import fresh_env, gelswell_process, one_sentence, run_process
 
 from gelswell.model import equilibrium
 from gelswell.model.presets import preset
@@ -138,6 +138,39 @@ def test_mpi_file_as_out_ends_with_one_message(files):
     assert proc.returncode != 0
     assert "Traceback" not in proc.stderr
     assert proc.stderr.count("exists and is not a folder") == 1, proc.stderr
+
+
+ONE_RANK_FAILS = """
+import sys
+from mpi4py import MPI
+import gelswell.cli as cli
+import gelswell.cli.equilibrium as command
+
+def fails_on_rank_1(args):
+    if MPI.COMM_WORLD.rank == 1:
+        raise RuntimeError("a bug on rank 1")
+    MPI.COMM_WORLD.barrier()     # rank 0 waits for rank 1, as in a run's collective calls
+    return 0
+
+add = command.add
+def add_failing(sub):
+    add(sub)
+    sub.choices["equilibrium"].set_defaults(func=fails_on_rank_1)
+command.add = add_failing
+sys.exit(cli.main(["equilibrium", "--preset", "free"]))
+"""
+
+
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
+def test_mpi_an_exception_on_one_rank_ends_the_job(tmp_path):
+    """An unexpected exception on one rank (a bug) ends the whole mpirun job with its
+    traceback: the other rank, waiting for it in a collective call, hung for ever before."""
+    script = tmp_path / "one_rank_fails.py"
+    script.write_text(ONE_RANK_FAILS)
+    proc = run_process([script], mpi=2, timeout=90)
+    assert proc.returncode != 0
+    assert "RuntimeError: a bug on rank 1" in proc.stderr, proc.stderr
+    assert "rank 1 failed (above); ending the mpirun job." in proc.stderr, proc.stderr
 
 
 # --------------------------------------------------------- interrupts and folders ----

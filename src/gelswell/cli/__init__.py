@@ -15,7 +15,7 @@ import threading
 from gelswell import __version__, signals
 from gelswell.cli.common import EXIT_BAD_INPUT, EXIT_NOT_CONVERGED, Parser  # noqa: F401
 from gelswell.errors import EquilibriumError, ParameterError
-from gelswell.mpi import launched_rank
+from gelswell.mpi import launched_rank, launched_size
 
 #: the command modules, in the order of ``gelswell --help``
 COMMANDS = ("equilibrium", "run", "paper", "linear", "sweep", "fit")
@@ -61,6 +61,20 @@ def _say(text: str) -> None:
         sys.stderr.flush()
 
 
+def _abort_the_job() -> None:
+    """An unexpected exception on one rank of an mpirun job: its traceback, then the whole
+    job ends (exit status 1).  The other ranks would otherwise wait in their next collective
+    call for this one, for ever.  Bad input and failed runs are not this: every rank reaches
+    the same verdict and exits with its status."""
+    import traceback
+    traceback.print_exc()
+    sys.stderr.write(f"gelswell: rank {launched_rank()} failed (above); ending the mpirun "
+                     "job.\n")
+    sys.stderr.flush()
+    from mpi4py import MPI
+    MPI.COMM_WORLD.Abort(1)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     argv, petsc = split_petsc_options(list(sys.argv[1:] if argv is None else argv))
@@ -89,6 +103,10 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+    except Exception:
+        if launched_size() > 1:
+            _abort_the_job()
+        raise
     finally:
         if restore_handlers is not None:
             restore_handlers()
