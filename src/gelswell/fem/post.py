@@ -165,10 +165,9 @@ class Post:
         self._recover_stresses()
         out = {}
         for name, f in self.funcs.items():
-            if self.comm.size == 1:     # no gather (a pickled round trip per field)
-                out[name] = f.x.array[: self.n_owned][self.order]
-                continue
-            vals = self.comm.gather(f.x.array[: self.n_owned].copy(), root=0)
+            own = f.x.array[: self.n_owned]
+            # one process: no gather (a pickled round trip per field)
+            vals = [own] if self.comm.size == 1 else self.comm.gather(own.copy(), root=0)
             if self.comm.rank == 0:
                 out[name] = np.concatenate(vals)[self.order]
         return out

@@ -40,6 +40,11 @@ def constants(msh, params: Parameters) -> cl.Coefficients:
                            log_floor=params.numerics.log_floor)
 
 
+def surface_cell(n_cells: int, grading: float) -> float:
+    """The thickness of :func:`graded_mesh`'s cell at rho = 1: (1/n_cells)^grading."""
+    return (1.0 / n_cells) ** grading
+
+
 def graded_mesh(comm, n_cells: int, grading: float):
     """Mesh of [0, 1], cells shrinking toward rho = 1: x -> 1 - (1 - x)^grading."""
     msh = compat.interval_mesh(comm, n_cells)

@@ -29,7 +29,6 @@ class Built:
     parts: tuple           # fem.snes.snes_parts
     post: object           # fem.post.Post
     weights: tuple | None = None  # FemRun._displacement_weights
-    weights_sum: float = 0.0      # the sum of its weights
 
 
 _CACHE: "OrderedDict[tuple, Built]" = OrderedDict()

@@ -22,7 +22,7 @@ from gelswell.errors import OutputError, ParameterError, RunInterrupted, SolverF
 from gelswell.fem import checkpoint, compat, petsc_options, reuse
 from gelswell.fem.post import Post
 from gelswell.fem.post_mesh import MeshPost
-from gelswell.fem.problem import initial_state, setup
+from gelswell.fem.problem import initial_state, setup, surface_cell
 from gelswell.fem.snes import (
     OPTIONS_PREFIX,
     AdaptiveNewtonTest,
@@ -283,19 +283,11 @@ class FemRun:
         (stepping.march_adaptive)."""
         if self.built.weights is None:
             self.built.weights = self._displacement_weights()
-            self.built.weights_sum = float(np.sum(self.built.weights[1]))
-        d, w = self.built.weights
-        if self.comm.size == 1:   # the same sums without the MPI reductions (a few us each)
-            if not d.size:
-                return 0.0
-            ed = est[d]
-            scale = max(float(np.abs(x_new[d]).max()), float(np.abs(x_old[d]).max()),
-                        self.u_size)
-            return math.sqrt(float(np.dot(w, ed * ed)) / self.built.weights_sum) / scale
-        local = np.zeros(3)
-        if d.size:
-            local[:] = (np.sum(w * est[d] ** 2), np.sum(w),
-                        max(np.max(np.abs(x_new[d])), np.max(np.abs(x_old[d]))))
+        d, w, w_sum = self.built.weights
+        ed = est[d]
+        local = np.array([float(np.dot(w, ed * ed)), w_sum,
+                          max(np.abs(x_new[d]).max(initial=0.0),
+                              np.abs(x_old[d]).max(initial=0.0))])
         if self.comm.size > 1:
             sums, maxs = np.empty_like(local), np.empty_like(local)
             self.comm.Allreduce(local, sums, op=MPI.SUM)
@@ -303,10 +295,10 @@ class FemRun:
             local = np.array([sums[0], sums[1], maxs[2]])
         e2, wsum, scale = local
         scale = max(scale, self.u_size)
-        return float(np.sqrt(e2 / wsum)) / scale if wsum > 0 else 0.0
+        return math.sqrt(e2 / wsum) / scale if wsum > 0 else 0.0
 
     def _displacement_weights(self):
-        """(owned dofs of the displacement, the mass matrix's diagonal there)."""
+        """(owned dofs of the displacement, the mass matrix's diagonal there, its sum)."""
         import ufl
         prob = self.prob
         W = prob.W
@@ -320,7 +312,8 @@ class FemRun:
         M.destroy()
         dofs = np.asarray(W.sub(0).collapse()[1], dtype=np.int64)
         dofs = dofs[dofs < owned]
-        return dofs, np.abs(diag[dofs])
+        w = np.abs(diag[dofs])
+        return dofs, w, float(np.sum(w))
 
     def bath_value(self, tau: float) -> float:
         """mu on the bath at ``tau``: 0, or on the linear ramp of numerics.bath_ramp."""
@@ -373,7 +366,7 @@ class FemRun:
         fs = float(self.num.first_step)
         if not self.adaptive or self.on_mesh:
             return fs
-        h = (1.0 / self.num.n_elements) ** self.num.grading   # problem.graded_mesh
+        h = surface_cell(self.num.n_elements, self.num.grading)
         return max(fs, min(h * h, 1e-3 * self.tau_end))
 
     # ---- the run ----

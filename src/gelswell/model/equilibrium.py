@@ -135,9 +135,10 @@ def solve(params: Parameters) -> EquilibriumState:
     """The final homogeneous state of ``params``, SI units (kept for the last parameter
     sets: a run asks for it three times, about 1 ms each)."""
     try:
-        return _solve_kept(params)
+        hash(params)
     except TypeError:   # unhashable parameters (a hand-made object): solve afresh
         return _solve(params)
+    return _solve_kept(params)
 
 
 @functools.lru_cache(maxsize=64)
