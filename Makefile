@@ -9,7 +9,7 @@ DEBS := python3-dolfinx-real python3-scipy python3-matplotlib python3-meshio pyt
 MPIRUN := mpirun --allow-run-as-root --oversubscribe -n 2
 GMSH_DEBS := gmsh python3-gmsh
 
-.PHONY: setup lint check test test-debian13 compare-debian13 paper bench meshes clean
+.PHONY: setup lint check test test-debian13 compare-debian13 paper bench meshes meshes-big clean
 
 # Idempotent: installs Debian's packages only when something is missing, then the venv.
 setup: .venv/.stamp
@@ -74,6 +74,22 @@ meshes:
 	@if /usr/bin/python3 -c "import meshio" 2>/dev/null; then \
 	  /usr/bin/python3 meshes/generate.py check; \
 	else echo "meshio missing (make setup installs it): meshes not checked"; fi
+
+# the big octants of the solver benchmark (benchmarks/solver_scaling.py; not committed):
+# about 100k, 250k and 500k solver unknowns, into results/meshes/
+BIG_DOFS := 100k 250k 500k
+meshes-big:
+	@missing=$$(for p in $(GMSH_DEBS); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages: $$missing"; \
+	  export DEBIAN_FRONTEND=noninteractive; \
+	  apt-get update -q && apt-get install -y -q $$missing; \
+	fi
+	mkdir -p results/meshes
+	for n in $(BIG_DOFS); do \
+	  test -f results/meshes/sphere-octant-$$n.msh || /usr/bin/python3 meshes/generate.py \
+	    sphere-octant --dofs $$(echo $$n | sed 's/k$$/000/') --out results/meshes/sphere-octant-$$n.msh; \
+	done
 
 clean:
 	rm -rf .venv results src/*.egg-info

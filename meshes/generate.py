@@ -13,6 +13,7 @@ Physical names: ``gel`` (the domain), and on the boundary ``bath``, ``axis`` (2-
 Usage::
 
     python3 meshes/generate.py SHAPE [--size H] [--bath-size H] [--aspect A] [--length L] --out P
+    python3 meshes/generate.py SHAPE --dofs N --out P   # a mesh of about N solver dofs
     python3 meshes/generate.py all      # regenerate every committed mesh (needs gmsh)
     python3 meshes/generate.py check    # check the committed meshes (needs only meshio)
 """
@@ -266,7 +267,40 @@ def mesh_counts(cells: np.ndarray, dim: int) -> dict:
     vertices = len(np.unique(cells))
     edges = len(_edges(cells))
     return {"vertices": vertices, "cells": len(cells), "edges": edges,
-            "dofs": dim * (vertices + edges) + vertices}
+            "dofs": dim * (vertices + edges) + vertices,
+            "solver_dofs": dim * (vertices + edges) + 2 * vertices}
+
+
+#: --dofs: the relative tolerance on the solver's dof count, and the sizes' default ratio
+DOFS_RTOL = 0.03
+
+
+def sized(shape: str, out, dofs: int, params: dict, verbose: bool = False) -> dict:
+    """A mesh of ``shape`` with about ``dofs`` solver dofs (P2 vector x P1 mu x P1 p, the
+    space of a mesh run; within :data:`DOFS_RTOL`): the committed mesh's ratio of bath_size
+    to size is kept (unless given) and both are scaled together, by a secant iteration on
+    log(dofs) against log(size) (gmsh's counts are not exactly a power of the size)."""
+    fn = SHAPES[shape]
+    defaults = {k: v.default for k, v in inspect.signature(fn).parameters.items()
+                if v.default is not inspect.Parameter.empty}
+    size0 = params.pop("size", defaults["size"])
+    ratio = params.pop("bath_size", defaults["bath_size"] * size0 / defaults["size"]) / size0
+    dim = SHAPE_DIM[shape]
+    slope = -2.5 if dim == 3 else -1.8    # d log(dofs) / d log(size), first guess
+    h, last = size0, None
+    for _ in range(12):
+        counts = fn(out, size=h, bath_size=ratio * h, verbose=verbose, **params)
+        n = counts["solver_dofs"]
+        if abs(n / dofs - 1.0) <= DOFS_RTOL:
+            break
+        if last is not None and abs(np.log(n / last[1])) > 1e-3:
+            slope = np.log(n / last[1]) / np.log(h / last[0])
+        last = (h, n)
+        h = h * np.exp(np.log(dofs / n) / slope)
+    else:
+        raise SystemExit(f"--dofs {dofs}: no size found within {DOFS_RTOL:.0%} (last {n})")
+    counts.update(size=h, bath_size=ratio * h)
+    return counts
 
 
 # --------------------------------------------------------------------------- checking
@@ -439,7 +473,9 @@ def _format_counts(counts: dict) -> str:
     if not counts:
         return ""
     text = (f"vertices={counts['vertices']} cells={counts['cells']} "
-            f"P2xP1 dofs={counts['dofs']}")
+            f"P2xP1 dofs={counts['dofs']} solver dofs={counts['solver_dofs']}")
+    if "size" in counts:
+        text += f" size={counts['size']:.5g} bath_size={counts['bath_size']:.5g}"
     if "facets" in counts:
         text += " facets=" + ",".join(f"{k}:{v}" for k, v in sorted(counts["facets"].items()))
     return text
@@ -475,6 +511,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("files", nargs="*", help="check: the files (default: the committed set)")
     parser.add_argument("--size", type=float, help="element size away from the bath")
     parser.add_argument("--bath-size", type=float, help="element size at the bath surface")
+    parser.add_argument("--dofs", type=int,
+                        help="a mesh of about this many solver dofs (P2 x P1 x P1, within 3 %%): "
+                             "size and bath size scaled together")
     parser.add_argument("--aspect", type=float, help="spheroid: equatorial / polar semi-axis")
     parser.add_argument("--equatorial", type=float,
                         help="spheroid: equatorial semi-axis (default: the unit sphere's volume)")
@@ -505,7 +544,12 @@ def main(argv: list | None = None) -> int:
     if unknown:  # e.g. --aspect for a sphere
         flags = ", ".join("--" + k.replace("_", "-") for k in unknown)
         raise SystemExit(f"{shape} takes no {flags}")
-    counts = SHAPES[shape](args.out, verbose=args.verbose, **params)
+    if args.dofs is not None:
+        if args.dofs < 100:
+            raise SystemExit(f"--dofs {args.dofs}: at least 100")
+        counts = sized(shape, args.out, args.dofs, params, args.verbose)
+    else:
+        counts = SHAPES[shape](args.out, verbose=args.verbose, **params)
     print(f"{args.out}: {_format_counts(counts)}")
     return 0
 

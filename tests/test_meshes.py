@@ -288,19 +288,82 @@ def test_a_python_preconditioner_that_does_not_load_or_a_bad_inner_option_is_one
     assert not [k for k in PETSc.Options().getAll() if k.startswith("gelswell_")]
 
 
+def test_the_default_takes_the_block_preconditioner_from_iterative_dofs_on():
+    """numerics.linear_solver = auto: MUMPS's LU below numerics.iterative_dofs unknowns, the
+    block preconditioner from there (the same run to the outer tolerance: steps, Newton
+    iterations, stretch to 1e-8); a PETSc choice of the user's is left alone; 1-D runs stay
+    direct whatever the threshold."""
+    from gelswell.fem.solver import solve
+    p, tau, spt = _block_case("solid", "sphere-octant-coarse")
+    below = solve(p, tau, seconds_per_tau=spt, xdmf=False)
+    above = solve(p.with_values({"numerics.iterative_dofs": 2000}), tau, seconds_per_tau=spt,
+                  xdmf=False)
+    assert below.stats["linear_solver"] == "direct"
+    assert above.stats["linear_solver"] == "iterative"
+    assert above.stats["newton_iterations"] == below.stats["newton_iterations"]
+    assert above.stats["linear_iterations"] > 5 * below.stats["linear_iterations"]
+    np.testing.assert_allclose(above.stretch, below.stretch, rtol=1e-8)
+    mine = solve(p.with_values({"numerics.iterative_dofs": 2000}), tau, seconds_per_tau=spt,
+                 xdmf=False, petsc_options={"pc_type": "lu"})
+    assert mine.stats["linear_solver"] == "options"
+    assert mine.stats["linear_iterations"] == below.stats["linear_iterations"]
+    from gelswell.api import end_tau
+    q = preset("free").with_values({"numerics.iterative_dofs": 1})
+    tau1, spt1 = end_tau(q, hours=0.05)
+    assert "linear_solver" not in solve(q, tau1, seconds_per_tau=spt1, xdmf=False).stats
+
+
+#: gelswell 0.3.0's block preconditioner: the plain split, one V-cycle with Gauss-Seidel
+PLAIN = {"fs_beta": "0", "fs_u_ksp_type": "preonly",
+         "fs_u_pc_hypre_boomeramg_relax_type_all": "symmetric-SOR/Jacobi"}
+
+
+def test_the_augmentation_is_what_makes_the_free_gels_system_cheap():
+    """The augmented fixed-stress split (fem/blockpc.py) against gelswell 0.3.0's plain one
+    on the free gel at J0 = 15, where the displacement block alone is indefinite (the swollen
+    layer's pore pressure): the same run, and at least a third fewer Krylov iterations (725
+    against 1385 measured; docs/meshes.md: the plain split with the new, more exact
+    displacement solve does not converge at all); a negative beta is one sentence."""
+    from gelswell.api import end_tau
+    from gelswell.fem.solver import solve
+    p = preset("free").with_values({"material.J0": 15.0, "geometry.shape": "solid",
+                                    "geometry.mesh": "sphere-octant-coarse",
+                                    "numerics.linear_solver": "iterative",
+                                    "numerics.stepping": "geometric", "numerics.n_steps": 12})
+    tau, spt = end_tau(p, hours=0.05)
+    new = solve(p, tau, seconds_per_tau=spt, xdmf=False)
+    old = solve(p, tau, seconds_per_tau=spt, xdmf=False, petsc_options=PLAIN)
+    assert new.stats["newton_iterations"] == old.stats["newton_iterations"]
+    np.testing.assert_allclose(new.stretch, old.stretch, rtol=1e-8)
+    assert new.stats["linear_iterations"] < 0.67 * old.stats["linear_iterations"]
+    with pytest.raises(ParameterError, match="fs_beta -1.0 is not allowed"):
+        solve(p, tau, seconds_per_tau=spt, xdmf=False, petsc_options={"fs_beta": "-1"})
+
+
+def test_a_bad_linear_solver_is_one_sentence():
+    with pytest.raises(ParameterError, match="numerics.linear_solver = 'lu' is not allowed"):
+        preset("free").with_values({"numerics.linear_solver": "lu"})
+    with pytest.raises(ParameterError, match="numerics.iterative_dofs = 0 is not allowed"):
+        preset("free").with_values({"numerics.iterative_dofs": 0})
+
+
 @pytest.mark.mpi
 @pytest.mark.skipif(not UNDER_MPI, reason="needs mpirun -n 2")
 def test_the_block_preconditioner_in_parallel_equals_the_serial_direct_run():
+    """The default of big meshes (numerics.linear_solver = auto, here from 2000 unknowns on,
+    so that the small octant takes it) on two ranks equals the serial direct run to 1e-8."""
     from mpi4py import MPI
 
     from gelswell.fem.solver import solve
     p, tau, spt = _block_case("solid", "sphere-octant-coarse")
-    par = solve(p, tau, seconds_per_tau=spt, comm=MPI.COMM_WORLD, xdmf=False,
-                petsc_options=BLOCK)
+    par = solve(p.with_values({"numerics.iterative_dofs": 2000}), tau, seconds_per_tau=spt,
+                comm=MPI.COMM_WORLD, xdmf=False)
     serial = solve(p, tau, seconds_per_tau=spt, comm=MPI.COMM_SELF, xdmf=False)
     if MPI.COMM_WORLD.rank == 0:
+        assert par.stats["linear_solver"] == "iterative"
+        assert serial.stats["linear_solver"] == "direct"
         assert par.stats["newton_iterations"] == serial.stats["newton_iterations"]
-        np.testing.assert_allclose(par.stretch, serial.stretch, rtol=1e-9)
+        np.testing.assert_allclose(par.stretch, serial.stretch, rtol=1e-8)
 
 
 @pytest.mark.mpi

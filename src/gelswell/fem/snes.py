@@ -230,19 +230,44 @@ MESH_OPTIONS = {"ksp_type": "gmres", "snes_lag_preconditioner": "3",
                 "snes_lag_preconditioner_persists": "true"}
 
 
-def _defaults(overrides: dict | None, serial_1d: bool = False, mesh: bool = False) -> dict:
+#: the block preconditioner as PETSc options (numerics.linear_solver = iterative, or auto
+#: from numerics.iterative_dofs unknowns on)
+BLOCK_OPTIONS = {"pc_type": "python", "pc_python_type": blockpc.PYTHON_TYPE}
+
+
+def linear_solver(numerics, on_mesh: bool, dofs: int, overrides: dict | None) -> str:
+    """``direct`` or ``iterative``: the Newton systems' solver of a run, from
+    ``numerics.linear_solver`` (``auto``: iterative on meshes of at least
+    ``numerics.iterative_dofs`` unknowns); a preconditioner or Krylov method chosen by PETSc
+    options is the user's, and ``auto`` then leaves it alone (reported as ``options``)."""
+    choice = numerics.linear_solver
+    opts = PETSc.Options()
+    chose = [k for k in ("pc_type", "ksp_type")
+             if k in (overrides or {}) or opts.hasName(OPTIONS_PREFIX + k)]
+    if choice == "auto":
+        if chose:
+            return "options"
+        choice = "iterative" if on_mesh and dofs >= numerics.iterative_dofs else "direct"
+    return choice
+
+
+def _defaults(overrides: dict | None, serial_1d: bool = False, mesh: bool = False,
+              solver: str = "direct") -> dict:
     """The default options, without the factorisation package when the user chose a
     preconditioner other than a direct one (it would be an unused option); for a serial
     1-D run, PETSc's own LU unless the user chose the factorisation package; for a mesh,
-    :data:`MESH_OPTIONS` unless the user chose the linear solver."""
+    :data:`MESH_OPTIONS` unless the user chose the linear solver; with ``solver`` =
+    ``iterative``, the block preconditioner (:data:`BLOCK_OPTIONS`)."""
     out = dict(DEFAULT_PETSC_OPTIONS)
     opts = PETSc.Options()
 
     def chose(key):
         return key in (overrides or {}) or opts.hasName(OPTIONS_PREFIX + key)
+    if solver == "iterative":
+        out.update({k: v for k, v in BLOCK_OPTIONS.items() if not chose(k)})
     pc = (overrides or {}).get("pc_type") or (opts.getString(OPTIONS_PREFIX + "pc_type")
                                               if opts.hasName(OPTIONS_PREFIX + "pc_type")
-                                              else "lu")
+                                              else out["pc_type"])
     if str(pc) == "python":   # a python PC, such as the block one (fem/blockpc.py): FGMRES
         out.update({k: v for k, v in blockpc.OUTER_DEFAULTS.items() if not chose(k)})
     elif mesh and not chose("ksp_type"):
@@ -289,8 +314,11 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
     snes = PETSc.SNES().create(comm)
     snes.setOptionsPrefix(OPTIONS_PREFIX)
     serial_1d = comm.size == 1 and not prob.geom.on_mesh
+    dofs = prob.W.dofmap.index_map.size_global * prob.W.dofmap.index_map_bs
+    solver = linear_solver(numerics, prob.geom.on_mesh, dofs, petsc_options)
     restore = set_default_options(OPTIONS_PREFIX, _defaults(petsc_options, serial_1d,
-                                                            prob.geom.on_mesh), petsc_options)
+                                                            prob.geom.on_mesh, solver),
+                                  petsc_options)
     snes.setFunction(problem.F, b)
     snes.setJacobian(problem.J, A)
     # stol = 0: a step shortened by the domain guard must not count as convergence
@@ -342,6 +370,7 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
         pc.setFieldSplitIS(("u", compat.field_index_set(prob.W, [0], comm)),
                            ("mu_p" if n > 2 else "mu",
                             compat.field_index_set(prob.W, range(1, n), comm)))
+    problem.linear_solver = solver   # direct, iterative or options (stats)
     return snes, problem, guard
 
 

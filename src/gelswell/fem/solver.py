@@ -97,6 +97,8 @@ class FemRun:
         self.flux_pointwise = 0.0
         self._target = 0.0
         self.stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0}
+        if self.prob.geom.on_mesh:
+            self.stats["linear_solver"] = self.callbacks.linear_solver
         self.damped_from = None   # tau from which ringing is damped by backward Euler
         self.late_warnings: list[str] = []
         if self.out_dir is not None and self.root:

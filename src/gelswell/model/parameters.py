@@ -29,6 +29,8 @@ SHAPES = RADIAL_SHAPES + MESH_SHAPES
 AXIAL = ("held",)
 TIME_SCALES = ("paper", "physical")
 STEPPINGS = ("adaptive", "geometric")
+#: numerics.linear_solver: the Newton systems of mesh runs (fem/snes.py, docs/meshes.md)
+LINEAR_SOLVERS = ("auto", "direct", "iterative")
 
 
 def _positive(key: str, value: float) -> None:
@@ -173,10 +175,14 @@ class Numerics:
     bath_ramp: float = 0.0       # fem: tau over which the bath's mu goes linearly from mu0 to
     #                              0 (0: the jump at t = 0+ of the model; docs/meshes.md)
     time_scale: str = "paper"    # "paper": t = tau a^2 / D(J_inf); "physical": t = tau a^2 / D0
+    linear_solver: str = "auto"  # meshes: "direct" (MUMPS LU), "iterative" (FGMRES with the
+    #                              block preconditioner, fem/blockpc.py) or "auto": direct below
+    iterative_dofs: int = 100000  # unknowns, the block preconditioner from there (the measured
+    #                              crossover, docs/performance.md section 6)
 
     def __post_init__(self) -> None:
         for name in ("n_elements", "degree_u", "degree_mu", "quadrature_degree", "n_steps",
-                     "snes_max_it", "n_profiles", "fd_points"):
+                     "snes_max_it", "n_profiles", "fd_points", "iterative_dofs"):
             v = getattr(self, name)
             if not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
                 raise ParameterError(
@@ -208,6 +214,10 @@ class Numerics:
             raise ParameterError(
                 f"numerics.max_step_ratio = {self.max_step_ratio!r} is not allowed: it must lie "
                 "in (0, 10] (the longest adaptive step as a fraction of the time reached).")
+        if self.linear_solver not in LINEAR_SOLVERS:
+            raise ParameterError(
+                f"numerics.linear_solver = {self.linear_solver!r} is not allowed: choose 'auto', "
+                "'direct' or 'iterative' (docs/meshes.md).")
         if self.time_scale not in TIME_SCALES:
             raise ParameterError(
                 f"numerics.time_scale = {self.time_scale!r} is not allowed: choose 'paper' or "
