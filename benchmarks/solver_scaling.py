@@ -96,6 +96,25 @@ def child(args) -> None:
             "final_stretch": res.final_stretch}), flush=True)
 
 
+def table(paths: list) -> str:
+    """A markdown table of the JSON results in ``paths`` (``--table``)."""
+    rows = [r for path in paths for r in json.loads(Path(path).read_text())]
+    head = ("| case | dofs | ranks | solver | steps | Newton | Krylov | Krylov / Newton | "
+            "s / Newton | wall (s) | peak memory (MiB) | final stretch |")
+    out = [head, "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in sorted(rows, key=lambda r: (r["case"], r.get("dofs", 0), r["ranks"],
+                                         r["solver"])):
+        if "error" in r:
+            out.append(f"| {r['case']} | {r['label']} | {r['ranks']} | {r['solver']} | "
+                       f"{r['error']} |")
+            continue
+        out.append(f"| {r['case']} | {r['dofs']:,} | {r['ranks']} | {r['solver']} | "
+                   f"{r['steps']} | {r['newton']} | {r['krylov']} | {r['krylov_per_newton']} | "
+                   f"{r['s_per_newton']} | {r['wall_s']} | {r['peak_MiB']:,} | "
+                   f"{r['final_stretch']:.12f} |".replace(",", " "))
+    return "\n".join(out)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dofs", default="3k,21k,64k,250k")
@@ -110,7 +129,12 @@ def main(argv=None) -> None:
     ap.add_argument("--mesh", help=argparse.SUPPRESS)
     ap.add_argument("--case", help=argparse.SUPPRESS)
     ap.add_argument("--solver", help=argparse.SUPPRESS)
+    ap.add_argument("--table", nargs="+", type=Path, metavar="FILE.json",
+                    help="print the markdown table of earlier --out files and stop")
     a = ap.parse_args(argv)
+    if a.table:
+        print(table(a.table))
+        return None
     if a.child:
         return child(a)
     unknown = sorted(set(a.solvers.split(",")) - set(SOLVERS))

@@ -60,13 +60,14 @@ from gelswell.fem import compat
 from gelswell.model import constitutive as cl
 
 #: inner solvers (each under the prefix ``gelswell_fs_<block>_``, any PETSc KSP/PC option
-#: overrides these): five GMRES iterations with one BoomerAMG V-cycle each on the
-#: displacement, l1-scaled Jacobi smoothing (one V-cycle alone, 0.3.0's choice, takes outer
-#: iterations that grow with the mesh; hybrid Gauss-Seidel smoothing costs 2.2x more for the
-#: same iterations: docs/meshes.md), CG with BoomerAMG to 1e-2 on mu
+#: overrides these): GMRES to 1e-1 on the displacement, each iteration one BoomerAMG V-cycle
+#: with l1-scaled Jacobi smoothing (one V-cycle alone, 0.3.0's choice, and a fixed count of
+#: GMRES iterations take outer iterations that grow with the mesh; hybrid Gauss-Seidel
+#: smoothing costs 2.2x more for the same iterations: docs/meshes.md), CG with BoomerAMG
+#: to 1e-2 on mu
 INNER_DEFAULTS = {
-    "u": {"ksp_type": "gmres", "ksp_max_it": "5", "ksp_norm_type": "none",
-          "ksp_gmres_restart": "5", "pc_type": "hypre", "pc_hypre_type": "boomeramg",
+    "u": {"ksp_type": "gmres", "ksp_rtol": "0.1", "ksp_max_it": "30",
+          "ksp_gmres_restart": "30", "pc_type": "hypre", "pc_hypre_type": "boomeramg",
           "pc_hypre_boomeramg_coarsen_type": "HMIS", "pc_hypre_boomeramg_interp_type": "ext+i",
           "pc_hypre_boomeramg_P_max": "4", "pc_hypre_boomeramg_strong_threshold": "0.7",
           "pc_hypre_boomeramg_relax_type_all": "l1scaled-Jacobi"},
