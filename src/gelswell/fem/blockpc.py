@@ -47,7 +47,7 @@ poroelasticity).  The preconditioner is the upper block triangle of that approxi
 Both solves are inner Krylov solves preconditioned by algebraic multigrid (options under
 ``gelswell_fs_u_`` and ``gelswell_fs_mu_``; defaults :data:`INNER_DEFAULTS`); the outer solver
 must be flexible (FGMRES) because they are inexact.  The outer Krylov iterations per Newton
-iteration stay about constant from 3k to 250k dofs (docs/performance.md section 6).
+iteration grow by 1.23x from 3k to 250k unknowns (docs/performance.md section 6).
 """
 from __future__ import annotations
 
