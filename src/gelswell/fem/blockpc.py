@@ -200,15 +200,9 @@ class FixedStress:
         sub["mm"] = get(self.is_mu, self.is_mu, submat=sub.get("mm"))
         if self.bs_u > 1:
             sub["uu"].setBlockSize(self.bs_u)
-        # M_kappa without the bath rows and columns (the Jacobian's are identity rows)
-        self.M_kappa.zeroEntries()
-        compat.assemble_matrix(self.M_kappa, self.f_mass_kappa, self.prob.bcs, diagonal=0.0)
-        self.M_kappa.assemble()
-        mk = self.M_kappa.createSubMatrix(self.is_mu, self.is_mu, submat=sub.get("mk"))
-        sub["mk"] = mk
-        S = sub["mm"].copy(result=sub.get("S"))
-        S.axpy(1.0, mk, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
-        sub["S"] = S
+        # S_mu = L + M_kappa, M_kappa without the bath rows and columns (the Jacobian's
+        # are identity rows)
+        S = self._block_plus("S", "mm", "mk", self.M_kappa, self.f_mass_kappa, self.is_mu)
         lumped = {k: _lumped(self.vecs[k], f, self.is_p) for k, f in self.f_lumped.items()}
         m = self.m = lumped["m"]
         K, n_eff, gamma = lumped["K"] / m, lumped["n_eff"] / m, lumped["gamma"] / m
@@ -219,16 +213,9 @@ class FixedStress:
         # (1 - theta) kappa at the mu dofs (mu order), 0 on the bath (their rows are mu = g)
         self.c_rp = np.where(self.bath, 0.0, ((1.0 - self.theta) / self.n_K)[self.p_of_mu])
         if self.f_aug is not None:
-            self.M_aug.zeroEntries()
-            compat.assemble_matrix(self.M_aug, self.f_aug, self.prob.bcs, diagonal=0.0)
-            self.M_aug.assemble()
-            aug = self.M_aug.createSubMatrix(self.is_u, self.is_u, submat=sub.get("aug"))
-            sub["aug"] = aug
-            A_g = sub["uu"].copy(result=sub.get("A_g"))
-            A_g.axpy(1.0, aug, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+            A_g = self._block_plus("A_g", "uu", "aug", self.M_aug, self.f_aug, self.is_u)
             if self.bs_u > 1:
                 A_g.setBlockSize(self.bs_u)
-            sub["A_g"] = A_g
         else:
             A_g = sub["uu"]
         if self.scatter is None:
@@ -237,6 +224,19 @@ class FixedStress:
         self.ksp["mu"].setOperators(S)
         for ksp in self.ksp.values():
             ksp.setUp()
+
+    def _block_plus(self, name: str, block: str, added: str, mat, form, index_set):
+        """``sub[name]`` = the Jacobian's block ``sub[block]`` plus the ``index_set`` block of
+        ``form`` (assembled into ``mat`` without its Dirichlet rows and columns)."""
+        sub = self.sub
+        mat.zeroEntries()
+        compat.assemble_matrix(mat, form, self.prob.bcs, diagonal=0.0)
+        mat.assemble()
+        sub[added] = mat.createSubMatrix(index_set, index_set, submat=sub.get(added))
+        out = sub[block].copy(result=sub.get(name))
+        out.axpy(1.0, sub[added], structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+        sub[name] = out
+        return out
 
     # ------------------------------------------------------------------ apply ----
     def _scatters(self, P):
