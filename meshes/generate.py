@@ -271,7 +271,7 @@ def mesh_counts(cells: np.ndarray, dim: int) -> dict:
             "solver_dofs": dim * (vertices + edges) + 2 * vertices}
 
 
-#: --dofs: the relative tolerance on the solver's dof count, and the sizes' default ratio
+#: --dofs: the relative tolerance on the solver's dof count
 DOFS_RTOL = 0.03
 
 

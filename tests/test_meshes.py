@@ -321,7 +321,7 @@ PLAIN = {"fs_beta": "0", "fs_u_ksp_type": "preonly",
 def test_the_augmentation_is_what_makes_the_free_gels_system_cheap():
     """The augmented fixed-stress split (fem/blockpc.py) against gelswell 0.3.0's plain one
     on the free gel at J0 = 15, where the displacement block alone is indefinite (the swollen
-    layer's pore pressure): the same run, and at least a third fewer Krylov iterations (725
+    layer's pore pressure): the same run, and at least a third fewer Krylov iterations (839
     against 1385 measured; docs/meshes.md: the plain split with the new, more exact
     displacement solve does not converge at all); a negative beta is one sentence."""
     from gelswell.api import end_tau

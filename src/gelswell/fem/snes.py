@@ -235,17 +235,19 @@ MESH_OPTIONS = {"ksp_type": "gmres", "snes_lag_preconditioner": "3",
 BLOCK_OPTIONS = {"pc_type": "python", "pc_python_type": blockpc.PYTHON_TYPE}
 
 
+def _chose(key: str, overrides: dict | None) -> bool:
+    """Whether the user set the option ``key`` (in ``overrides`` or PETSc's database)."""
+    return key in (overrides or {}) or PETSc.Options().hasName(OPTIONS_PREFIX + key)
+
+
 def linear_solver(numerics, on_mesh: bool, dofs: int, overrides: dict | None) -> str:
     """``direct`` or ``iterative``: the Newton systems' solver of a run, from
     ``numerics.linear_solver`` (``auto``: iterative on meshes of at least
     ``numerics.iterative_dofs`` unknowns); a preconditioner or Krylov method chosen by PETSc
     options is the user's, and ``auto`` then leaves it alone (reported as ``options``)."""
     choice = numerics.linear_solver
-    opts = PETSc.Options()
-    chose = [k for k in ("pc_type", "ksp_type")
-             if k in (overrides or {}) or opts.hasName(OPTIONS_PREFIX + k)]
     if choice == "auto":
-        if chose:
+        if _chose("pc_type", overrides) or _chose("ksp_type", overrides):
             return "options"
         choice = "iterative" if on_mesh and dofs >= numerics.iterative_dofs else "direct"
     return choice
@@ -262,7 +264,7 @@ def _defaults(overrides: dict | None, serial_1d: bool = False, mesh: bool = Fals
     opts = PETSc.Options()
 
     def chose(key):
-        return key in (overrides or {}) or opts.hasName(OPTIONS_PREFIX + key)
+        return _chose(key, overrides)
     if solver == "iterative":
         out.update({k: v for k, v in BLOCK_OPTIONS.items() if not chose(k)})
     pc = (overrides or {}).get("pc_type") or (opts.getString(OPTIONS_PREFIX + "pc_type")
