@@ -5,11 +5,11 @@
 SHELL := /bin/bash
 PY := .venv/bin/python
 DEBS := python3-dolfinx-real python3-scipy python3-matplotlib python3-meshio python3-pytest \
-        python3-tqdm python3-venv python3-pip python3-setuptools python3-h5py
+        python3-pytest-xdist python3-tqdm python3-venv python3-pip python3-setuptools python3-h5py
 MPIRUN := mpirun --allow-run-as-root --oversubscribe -n 2
 GMSH_DEBS := gmsh python3-gmsh
 
-.PHONY: setup lint check test test-debian13 compare-debian13 paper bench meshes meshes-big clean
+.PHONY: setup lint check check-fast check-slow test test-debian13 compare-debian13 paper bench meshes meshes-big clean
 
 # Idempotent: installs Debian's packages only when something is missing, then the venv.
 setup: .venv/.stamp
@@ -34,9 +34,22 @@ setup: .venv/.stamp
 lint: .venv/.ruff-stamp
 	.venv/bin/ruff check src tests benchmarks demos scripts meshes
 
-# the test suite alone: serial, then the MPI tests under mpirun -n 2
-check: setup
-	$(PY) -m pytest -q tests
+# pytest's processes (pytest-xdist): one per CPU, each test file on one of them (so that a
+# file's module-scoped runs are made once); JOBS=1 runs the tests in this process
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+XDIST = $(if $(filter 1,$(JOBS)),,-n $(JOBS) --dist loadfile)
+
+# the fast lane: the unit and small tests (all but those marked slow), about a minute here
+check-fast: setup
+	$(PY) -m pytest -q $(XDIST) -m "not slow" tests
+
+# the slow lane: the tests marked slow (the runs on meshes, the paper, the demos, signals)
+check-slow: setup
+	$(PY) -m pytest -q $(XDIST) -m slow tests
+
+# the whole suite: the fast lane first, then the slow one, then the MPI tests under
+# mpirun -n 2
+check: check-fast check-slow
 	$(MPIRUN) $(PY) -m pytest -q -m mpi -p no:cacheprovider tests
 
 test: lint check

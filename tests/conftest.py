@@ -47,6 +47,17 @@ def gelswell_process(*args, **kwargs):
     return run_process(["-m", "gelswell", *args], **kwargs)
 
 
+def run_cli(argv, capsys):
+    """(exit status, stdout, stderr) of ``gelswell ARGV`` run in-process."""
+    from gelswell.cli import main
+    try:
+        rc = main(list(map(str, argv)))
+    except SystemExit as exc:  # argparse: --help, usage errors
+        rc = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
 def one_sentence(err: str) -> str:
     """The one line of an error message (no traceback, a full sentence)."""
     assert "Traceback" not in err, err
@@ -196,3 +207,16 @@ def coeffs(request):
     if request.param == "paper":
         return cl.Coefficients.from_parameters(preset("membrane-2.24MPa"))
     return cl.Coefficients(**STRONG, law="paper")
+
+
+# ------------------------------------------------------------------ test order ----
+#: the files whose tests take longest (seconds of one process, measured: make check's
+#: durations), run first, so that pytest-xdist's processes (make check: one file each at a
+#: time) finish together; the other files follow in their usual order
+HEAVY_FILES = ("test_meshes.py", "test_faults.py", "test_demos.py", "test_paper.py",
+               "test_fitting.py", "test_sweep.py", "test_fem.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(HEAVY_FILES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))   # stable: file order

@@ -8,22 +8,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import run_cli
 
-from gelswell.cli import main
 from gelswell.model import equilibrium
 from gelswell.model.presets import PRESETS, preset
 
 JSON_KEYS = ("stretch", "J", "fluid_fraction", "surface_stress_Pa", "D_inf_m2_s")
-
-
-def run_cli(argv, capsys):
-    """(exit status, stdout, stderr) of ``gelswell ARGV`` run in-process."""
-    try:
-        rc = main(list(argv))
-    except SystemExit as exc:  # argparse: --help, usage errors
-        rc = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def assert_one_sentence_error(rc, out, err, *must_name):
@@ -199,6 +189,7 @@ def test_usage_errors(argv, capsys):
 
 
 # ------------------------------------------------------------- console script ----
+@pytest.mark.slow
 def test_console_script_subprocess():
     script = Path(sys.executable).with_name("gelswell")
     if not script.exists():

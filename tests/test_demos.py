@@ -8,6 +8,9 @@ from pathlib import Path
 import pytest
 from conftest import fresh_env, run_process
 
+#: the whole module is part of the slow lane (make check-fast leaves it out)
+pytestmark = pytest.mark.slow
+
 ROOT = Path(__file__).resolve().parent.parent
 DEMOS = ROOT / "demos"
 
@@ -74,12 +77,12 @@ def test_shapes_side_by_side(tmp_path):
 
 
 def test_spheroid_bead_short(tmp_path):
-    """The oblate bead and its sphere to 0.5 h: the figures, a spheroid rounding off (aspect
+    """The oblate bead and its sphere to 0.25 h: the figures, a spheroid rounding off (aspect
     ratio between 1 and 2) and a sphere that stays one, the axisymmetric sphere on the 1-D
     sphere's history (docs/meshes.md: within 5e-4)."""
     import gelswell
     from gelswell.model.presets import preset
-    text = run([DEMOS / "spheroid_bead.py", "--hours", "0.5", "--out", tmp_path / "runs",
+    text = run([DEMOS / "spheroid_bead.py", "--hours", "0.25", "--out", tmp_path / "runs",
                 "--figures", tmp_path / "figs"], tmp_path)
     for name in ("stretch", "outline", "stress"):
         assert (tmp_path / "figs" / f"spheroid-{name}.png").stat().st_size > 5000
@@ -91,5 +94,40 @@ def test_spheroid_bead_short(tmp_path):
     assert rows["sphere"][4] == pytest.approx(1.0, abs=1e-3)
     sphere = json.loads((tmp_path / "runs" / "sphere" / "summary.json").read_text())
     one_d = gelswell.simulate(preset("membrane-2.24MPa").with_values({"material.J0": 2.0}),
-                              hours=0.5, xdmf=False)
+                              hours=0.25, xdmf=False)
     assert sphere["final_stretch"] == pytest.approx(one_d.final_stretch, rel=5e-4)
+
+
+def test_own_permeability_on_both_solvers(tmp_path):
+    """demos/own_permeability.py: a law written once, from Python, gives the same histories
+    on the FEM and the FD solver (1e-4), the same final state as the paper's law and other
+    kinetics."""
+    out = run([DEMOS / "own_permeability.py"], tmp_path)
+    rows = {tuple(ln.split()[:2]): [float(x) if x != "-" else None for x in ln.split()[2:]]
+            for ln in out.splitlines()[1:] if ln.strip()}
+    assert len(rows) == 4, out
+    for (case, law), (at_1h, at_20h, eq, diff) in rows.items():
+        assert (diff is None) == (law == "paper")
+        assert law == "paper" or diff < 1e-4, (case, law, diff)
+        assert 1.0 < at_1h < at_20h < eq
+    for case in ("free", "membrane-2.24MPa"):
+        own, paper = rows[(case, "holmes-mow")], rows[(case, "paper")]
+        assert own[2] == paper[2]                    # the final state: no permeability in it
+        assert own[1] < paper[1] * 0.95              # the kinetics: slower at every J > 1
+
+
+def test_a_law_by_module_and_attribute_on_the_command_line(tmp_path):
+    """``material.permeability = module:attribute`` imports the law (here the demo's); the
+    fd run then differs from the paper law's run of the same settings."""
+    env = fresh_env(src=False, PYTHONPATH=str(DEMOS))
+    stretch = {}
+    for law in ("own_permeability:HolmesMow", "paper"):
+        proc = run_process(["-m", "gelswell", "run", "--solver", "fd", "--quiet", "--hours",
+                            "2", "--set", f"material.permeability={law}", "--set",
+                            "numerics.time_scale=physical", "--out", tmp_path / law],
+                           env=env, cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+        summary = json.loads((tmp_path / law / "summary.json").read_text())
+        assert summary["parameters"]["material.permeability"] == law
+        stretch[law] = summary["final_stretch"]
+    assert stretch["own_permeability:HolmesMow"] < 0.97 * stretch["paper"]

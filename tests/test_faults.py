@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import fresh_env, gelswell_process, one_sentence, run_process
+from conftest import fresh_env, gelswell_process, one_sentence, run_cli, run_process
 
 from gelswell.model import equilibrium
 from gelswell.model.presets import preset
@@ -77,6 +77,10 @@ BAD_INPUT = {
                "--out", "{d}/o"], "underscores"),
     "J0 above equilibrium": (["run", "--set", "material.J0=40", "--out", "{d}/o"],
                              "equilibrium swelling ratio"),
+    "unknown permeability": (["run", "--set", "material.permeability=darcy", "--out",
+                              "{d}/o"], "material.permeability = 'darcy'"),
+    "permeability not importable": (["equilibrium", "--set",
+                                     "material.permeability=nosuch:Law"], "cannot be imported"),
     "fd with n_elements": (["run", "--solver", "fd", "--set", "numerics.n_elements=40",
                             "--out", "{d}/o"], "numerics.fd_points"),
     "snes_type foo": (["run", "--hours", "0.1", "--out", "{d}/o", "-gelswell_snes_type", "foo"],
@@ -98,13 +102,26 @@ BAD_INPUT = {
 }
 
 
+#: the cases run as a process of their own (the others run ``gelswell.cli.main`` in this
+#: process: the console script's body, the same exit status and stderr, without the second
+#: or so a process takes to import dolfinx): PETSc's own options, and one of each command
+IN_A_PROCESS = {"snes_type foo", "snes_monitr", "n_steps=1", "TOML not UTF-8",
+                "run fd --out file", "fit data folder", "sweep --out file",
+                "paper --out file", "linear --out file", "equilibrium N=1e40"}
+
+
 @pytest.mark.parametrize("name", list(BAD_INPUT))
-def test_bad_input_is_one_sentence_and_exit_2(name, files):
+def test_bad_input_is_one_sentence_and_exit_2(name, files, capsys):
     args, words = BAD_INPUT[name]
+    args = [a.replace("{d}", str(files)) for a in args]
     t0 = time.perf_counter()
-    proc = gelswell(*[a.replace("{d}", str(files)) for a in args], timeout=60)
-    line = one_sentence(proc.stderr)
-    assert proc.returncode == 2, proc.stderr
+    if name in IN_A_PROCESS:
+        proc = gelswell(*args, timeout=60)
+        rc, err = proc.returncode, proc.stderr
+    else:
+        rc, _, err = run_cli(args, capsys)
+    line = one_sentence(err)
+    assert rc == 2, err
     assert words in line, line
     assert time.perf_counter() - t0 < 30   # refused before computing
 
@@ -124,6 +141,7 @@ def test_broken_pipe_exits_quietly():
     assert err == ""
 
 
+@pytest.mark.slow
 def test_no_progress_bar_into_a_log(tmp_path):
     proc = gelswell("run", "--solver", "fd", "--hours", "2", "--out", tmp_path / "o")
     assert proc.returncode == 0, proc.stderr
@@ -131,6 +149,7 @@ def test_no_progress_bar_into_a_log(tmp_path):
 
 
 # ------------------------------------------------------------------------- MPI ----
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
 def test_mpi_file_as_out_ends_with_one_message(files):
     proc = gelswell("run", "--preset", "free", "--hours", "2", "--out", files / "a_file",
@@ -161,6 +180,7 @@ sys.exit(cli.main(["equilibrium", "--preset", "free"]))
 """
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
 def test_mpi_an_exception_on_one_rank_ends_the_job(tmp_path):
     """An unexpected exception on one rank (a bug) ends the whole mpirun job with its
@@ -207,6 +227,7 @@ LONG_RUN = ["run", "--quiet", "--set", "numerics.stepping=geometric", "--set",
             "numerics.n_steps=1200"]   # about 6 s
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig,status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_interrupt_keeps_history_and_summary(tmp_path, sig, status):
     out = tmp_path / "o"
@@ -224,14 +245,22 @@ def test_interrupt_keeps_history_and_summary(tmp_path, sig, status):
 
 #: the same with adaptive steps (the checkpoint holds the predictor's last states)
 LONG_ADAPTIVE_RUN = ["run", "--quiet", "--set", "numerics.time_tol=1e-6"]   # about 5 s
+#: the fd solver's runs (the same run driver and checkpoints): about 2 s each
+LONG_FD_RUN = ["run", "--quiet", "--solver", "fd", "--set", "numerics.stepping=geometric",
+               "--set", "numerics.n_steps=300"]
+LONG_FD_ADAPTIVE_RUN = ["run", "--quiet", "--solver", "fd", "--preset", "membrane-1.14MPa",
+                        "--set", "numerics.time_tol=1e-5"]
 
 
-@pytest.mark.parametrize("run", [LONG_RUN, LONG_ADAPTIVE_RUN], ids=["geometric", "adaptive"])
+@pytest.mark.slow
+@pytest.mark.parametrize("run", [LONG_RUN, LONG_ADAPTIVE_RUN, LONG_FD_RUN,
+                                 LONG_FD_ADAPTIVE_RUN],
+                         ids=["geometric", "adaptive", "fd-geometric", "fd-adaptive"])
 def test_sigkill_then_resume_gives_the_uninterrupted_history(tmp_path, run):
     ref, out = tmp_path / "ref", tmp_path / "o"
     p = start(*run, "--out", out)
     _wait_for(out / "checkpoint.npz", p)
-    time.sleep(1.0)
+    time.sleep(1.0 if "fd" not in run else 0.3)
     p.send_signal(signal.SIGKILL)
     p.wait(timeout=60)
     assert gelswell(*run, "--out", ref).returncode == 0
@@ -243,7 +272,12 @@ def test_sigkill_then_resume_gives_the_uninterrupted_history(tmp_path, run):
     assert a.keys() == b.keys()
     for k in a:
         np.testing.assert_allclose(b[k], a[k], rtol=1e-10, atol=1e-300, err_msg=k)
-    assert json.loads((out / "summary.json").read_text())["complete"] is True
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is True
+    assert summary["solver"] == ("fd" if "fd" in run else "fem")
+    ref_stats = json.loads((ref / "summary.json").read_text())["stats"]
+    for key in ("steps", "newton_iterations", "rejected", "cutbacks"):
+        assert summary["stats"][key] == ref_stats[key], key
     assert not (out / "checkpoint.npz").exists()
 
 
@@ -253,6 +287,7 @@ def test_resume_without_checkpoint(tmp_path):
     assert "no checkpoint" in one_sentence(proc.stderr)
 
 
+@pytest.mark.slow
 def test_run_into_the_folder_of_another_run_clears_its_files(tmp_path):
     out = tmp_path / "o"
     _other_run(out)
@@ -286,6 +321,7 @@ def test_full_disk_is_one_sentence(tiny_disk, solver):
 
 
 # --------------------------------------------------------------------- ringing ----
+@pytest.mark.slow
 def test_crank_nicolson_ringing_is_damped(tmp_path):
     proc = gelswell("run", "--preset", "free", "--hours", "2", "--set",
                     "numerics.n_elements=40", "--set", "numerics.stepping=geometric",
@@ -301,6 +337,7 @@ def test_crank_nicolson_ringing_is_damped(tmp_path):
     assert math.isfinite(s["final_stretch"])
 
 
+@pytest.mark.slow
 def test_ringing_left_at_the_end_is_a_failure(tmp_path):
     # the fd solver does not damp: its ringing is caught by simulate() (exit 3)
     proc = gelswell("run", "--solver", "fd", "--preset", "free", "--hours", "2", "--set",
@@ -355,6 +392,7 @@ def test_ringing_amplitude():
     assert ringing_amplitude([1.0, 1.1, 1.0]) is None                 # too few steps
 
 
+@pytest.mark.slow
 def test_fd_points_sets_the_fd_grid(tmp_path):
     proc = gelswell("run", "--solver", "fd", "--hours", "2", "--set", "numerics.fd_points=50",
                     "--out", tmp_path)
@@ -364,6 +402,7 @@ def test_fd_points_sets_the_fd_grid(tmp_path):
     assert proc.returncode == 2 and "numerics.n_elements" in one_sentence(proc.stderr)
 
 
+@pytest.mark.slow
 def test_ctrl_c_while_the_paper_draws_in_the_background(tmp_path):
     """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) while the paper's
     figures are drawn in the second process: exit 130, one sentence, no traceback from

@@ -68,6 +68,7 @@ def late_runs():
 
 
 # ------------------------------------------------------------ (a) equilibrium ----
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CASES)
 def test_late_time_stretch_is_the_shapes_equilibrium_root(late_runs, name):
     params = case(name)

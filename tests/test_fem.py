@@ -63,6 +63,7 @@ def _probe(params, tau_end, n_steps, c, n_el):
     return np.interp(tau_probe, res.tau, res.stretch)
 
 
+@pytest.mark.slow
 def test_time_convergence_is_second_order():
     params = preset("membrane-2.24MPa")
     tau_end, _ = end_tau(params, hours=5)
@@ -73,6 +74,7 @@ def test_time_convergence_is_second_order():
     assert np.all(orders > 1.7), (errs, orders)
 
 
+@pytest.mark.slow
 def test_space_convergence_order():
     params = preset("membrane-2.24MPa")
     tau_end, _ = end_tau(params, hours=5)
@@ -84,6 +86,7 @@ def test_space_convergence_order():
     assert np.all(orders > 1.8), (errs, orders)
 
 
+@pytest.mark.slow
 def test_backward_euler_is_first_order_for_comparison():
     """theta = 1 is an option and is (only) first order: the CN gain is real."""
     params = preset("membrane-2.24MPa").with_values({"numerics.theta": 1.0})
@@ -161,6 +164,7 @@ def test_time_scales_map_the_same_solution():
     assert a.time_scale == "paper" and b.time_scale == "physical"
 
 
+@pytest.mark.slow
 def test_petsc_options_of_one_run_do_not_leak_into_the_next():
     from petsc4py import PETSc
 

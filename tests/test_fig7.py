@@ -58,6 +58,7 @@ def test_gm_exponents_against_independent_roots(ref):
     assert all(-0.125 < x < 0 for x in far) and abs(far[2]) < abs(far[1])
 
 
+@pytest.mark.slow
 def test_fig7_smoke(tmp_path, monkeypatch):
     """paper_fig7 end to end on tiny ranges (rows, files, transient vs roots)."""
     full = fig7.fig7_ranges(quick=True)

@@ -186,6 +186,7 @@ def test_a_single_free_curve_cannot_separate_chi0_and_chi1():
     assert "not separately determined" in text
 
 
+@pytest.mark.slow
 def test_keys_the_data_cannot_separate_at_all_get_no_stderr():
     """Eq. 21 holds G_m and h only as the product G_m h: the Jacobian is singular."""
     curves = paper_curves(0.01, 4, ("membrane-2.24MPa",), "fd", FD)

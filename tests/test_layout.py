@@ -21,7 +21,7 @@ LAYERS = {
     "errors": 0, "mpi": 0, "signals": 0,
     "model": 1,
     "results": 2,
-    "geometry": 3, "stepping": 3,
+    "geometry": 3, "stepping": 3, "driver": 3,
     "fem": 4, "reduced": 4,
     "api": 5,
     "studies": 6,

@@ -224,6 +224,7 @@ def test_fit_free_recovers_D_within_its_standard_error():
     _check_seeds(L.TFParameters(2e-3, 3.2e-3, 1e-9), False, range(12))
 
 
+@pytest.mark.slow
 def test_fit_constrained_recovers_D_and_membrane_within_their_standard_errors():
     _check_seeds(L.TFParameters(2e-3, 3.12e-3, 4.5e-10, membrane_ratio=2.0), True, range(12))
 

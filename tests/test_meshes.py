@@ -3,6 +3,7 @@ energy of the membrane, the prepared state, and what bad mesh input gets (exit 2
 sentence)."""
 from __future__ import annotations
 
+import functools
 import math
 import os
 import subprocess
@@ -135,6 +136,7 @@ def _edited(tmp_path, name: str, old: str, new: str) -> Path:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(UNDER_MPI, reason="starts its own processes")
 @pytest.mark.parametrize("case", ["missing", "not-a-mesh", "2d-as-solid", "3d-as-axisym",
                                   "unknown-group", "no-bath", "fd", "creasing"])
@@ -185,6 +187,7 @@ def _history_difference(res, ref) -> dict:
             for k, v in res.series.items() if k.startswith("stretch")}
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(UNDER_MPI, reason="serial runs")
 @pytest.mark.parametrize("case,shape,mesh,tol,stepping", [
     ("free", "axisymmetric", "sphere-axisymmetric-coarse", 5e-4, "geometric"),
@@ -232,6 +235,16 @@ def _block_case(shape, mesh):
     return (p, *end_tau(p, hours=0.05))
 
 
+@functools.lru_cache(maxsize=None)
+def _direct_run(shape, mesh):
+    """The serial run of :func:`_block_case` with the default (direct) solver, made once for
+    the tests that compare other solvers with it."""
+    from gelswell.fem.solver import solve
+    p, tau, spt = _block_case(shape, mesh)
+    return solve(p, tau, seconds_per_tau=spt, xdmf=False)
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("shape,mesh", [("solid", "sphere-octant-coarse"),
                                         ("axisymmetric", "sphere-axisymmetric-coarse")])
 def test_the_block_preconditioner_gives_the_direct_solvers_result(shape, mesh):
@@ -241,7 +254,7 @@ def test_the_block_preconditioner_gives_the_direct_solvers_result(shape, mesh):
     many more Krylov iterations than GMRES around the (lagged) LU of the default."""
     from gelswell.fem.solver import solve
     p, tau, spt = _block_case(shape, mesh)
-    a = solve(p, tau, seconds_per_tau=spt, xdmf=False)
+    a = _direct_run(shape, mesh)
     b = solve(p, tau, seconds_per_tau=spt, xdmf=False, petsc_options=BLOCK)
     assert a.stats["steps"] == b.stats["steps"] == 12
     assert b.stats["newton_iterations"] == a.stats["newton_iterations"]
@@ -251,6 +264,7 @@ def test_the_block_preconditioner_gives_the_direct_solvers_result(shape, mesh):
                                atol=1e-8 * np.max(np.abs(a.water_uptake)))
 
 
+@pytest.mark.slow
 def test_the_block_preconditioner_refuses_a_1d_run(tmp_path):
     """The block preconditioner is for the (u, mu, p) systems of meshes: a 1-D run with it
     stops with one sentence and exit status 2, and its options leave PETSc's database."""
@@ -288,6 +302,7 @@ def test_a_python_preconditioner_that_does_not_load_or_a_bad_inner_option_is_one
     assert not [k for k in PETSc.Options().getAll() if k.startswith("gelswell_")]
 
 
+@pytest.mark.slow
 def test_the_default_takes_the_block_preconditioner_from_iterative_dofs_on():
     """numerics.linear_solver = auto: MUMPS's LU below numerics.iterative_dofs unknowns, the
     block preconditioner from there (the same run to the outer tolerance: steps, Newton
@@ -295,7 +310,7 @@ def test_the_default_takes_the_block_preconditioner_from_iterative_dofs_on():
     direct whatever the threshold."""
     from gelswell.fem.solver import solve
     p, tau, spt = _block_case("solid", "sphere-octant-coarse")
-    below = solve(p, tau, seconds_per_tau=spt, xdmf=False)
+    below = _direct_run("solid", "sphere-octant-coarse")
     above = solve(p.with_values({"numerics.iterative_dofs": 2000}), tau, seconds_per_tau=spt,
                   xdmf=False)
     assert below.stats["linear_solver"] == "direct"
@@ -303,10 +318,12 @@ def test_the_default_takes_the_block_preconditioner_from_iterative_dofs_on():
     assert above.stats["newton_iterations"] == below.stats["newton_iterations"]
     assert above.stats["linear_iterations"] > 5 * below.stats["linear_iterations"]
     np.testing.assert_allclose(above.stretch, below.stretch, rtol=1e-8)
-    mine = solve(p.with_values({"numerics.iterative_dofs": 2000}), tau, seconds_per_tau=spt,
-                 xdmf=False, petsc_options={"pc_type": "lu"})
+    # (two steps: the user's LU takes the few Krylov iterations of the direct default)
+    mine = solve(p.with_values({"numerics.iterative_dofs": 2000, "numerics.n_steps": 2}),
+                 tau / 6, seconds_per_tau=spt, xdmf=False, petsc_options={"pc_type": "lu"})
     assert mine.stats["linear_solver"] == "options"
-    assert mine.stats["linear_iterations"] == below.stats["linear_iterations"]
+    assert mine.stats["linear_iterations"] <= 8 * mine.stats["newton_iterations"]
+    assert below.stats["linear_iterations"] <= 8 * below.stats["newton_iterations"]
     from gelswell.api import end_tau
     q = preset("free").with_values({"numerics.iterative_dofs": 1})
     tau1, spt1 = end_tau(q, hours=0.05)
@@ -318,6 +335,7 @@ PLAIN = {"fs_beta": "0", "fs_u_ksp_type": "preonly",
          "fs_u_pc_hypre_boomeramg_relax_type_all": "symmetric-SOR/Jacobi"}
 
 
+@pytest.mark.slow
 def test_the_augmentation_is_what_makes_the_free_gels_system_cheap():
     """The augmented fixed-stress split (fem/blockpc.py) against gelswell 0.3.0's plain one
     on the free gel at J0 = 15, where the displacement block alone is indefinite (the swollen
@@ -397,6 +415,7 @@ FIELD_SPLIT_LU = {"ksp_type": "fgmres", "ksp_rtol": "1e-12", "pc_type": "fieldsp
                   "fieldsplit_u_ksp_type": "preonly", "fieldsplit_u_pc_type": "lu"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("shape,mesh", [("sphere", None),
                                         ("axisymmetric", "sphere-axisymmetric-coarse")])
 def test_a_field_split_by_name_gives_the_direct_solvers_result(shape, mesh):

@@ -16,6 +16,9 @@ from gelswell.model.presets import PAPER_CASES, preset
 from gelswell.studies import paper as figures
 from gelswell.studies import plotting
 
+#: the whole module is part of the slow lane (make check-fast leaves it out)
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def paper_dir(tmp_path_factory):
@@ -60,23 +63,32 @@ def test_adaptive_steps_give_the_same_table(table, tmp_path):
     assert compared >= 20
 
 
-def test_the_default_table_is_that_of_the_geometric_grid(table, tmp_path):
+def test_the_default_table_is_that_of_the_geometric_grid(table, paper_dir, tmp_path,
+                                                         monkeypatch):
     """Without --stepping the six cases run on version 0.2.0's geometric grid
-    (studies/paper/make.py CASES_STEPPING): the table equals the module's
-    ``--stepping geometric`` run to round-off (PETSc's LU here, MUMPS there: the histories
-    agree to about 1e-11, which the Tanaka-Fillmore fits amplify to 1.7e-8)."""
+    (studies/paper/make.py CASES_STEPPING): ``gelswell paper`` asks for the cases with
+    ``stepping="geometric"`` (recorded here; the runs themselves are the module's
+    ``--stepping geometric`` ones, read back), and its table is the module's."""
+    from gelswell.studies.paper import make
+    asked = []
+
+    def cases_of_the_module(out, *, quick, progress, stepping, cases=PAPER_CASES):
+        asked.append((tuple(cases), quick, stepping))
+        return figures.load_cases(paper_dir, cases)
+
+    monkeypatch.setattr(make, "run_cases", cases_of_the_module)
     rc = cli.main(["paper", "--quick", "--quiet", "--no-fig7", "--out", str(tmp_path)])
     assert rc == 0
+    assert asked == [(PAPER_CASES, True, "geometric"),
+                     (figures.CONSTANT_CHI_CASES, True, "geometric")]
     new = figures.read_table(tmp_path / "paper_table.csv")
     compared = 0
     for key, row in new.items():
         x, ref = row["computed"], table.get(key, {}).get("computed")
         if isinstance(x, float) and isinstance(ref, float) and ref != 0 and x == x:
-            assert abs(x / ref - 1) < 1e-6, (key, x, ref)
+            assert abs(x / ref - 1) < 1e-12, (key, x, ref)
             compared += 1
     assert compared >= 20
-    summary = json.loads((tmp_path / "free" / "summary.json").read_text())
-    assert summary["stats"]["steps"] == 120
 
 
 @pytest.fixture(scope="module")

@@ -47,6 +47,7 @@ def differences(fem, fd):
     return rows
 
 
+@pytest.mark.slow
 def test_profiles_agree_with_fd(pair):
     name, fem, fd = pair
     rows = differences(fem, fd)

@@ -65,6 +65,7 @@ def run_dir(request, tmp_path_factory):
     return request.param, out
 
 
+@pytest.mark.slow
 def test_history_matches_0_2_0(run_dir):
     case, out = run_dir
     old = read_history_csv(REF / case / "history.csv")

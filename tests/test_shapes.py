@@ -133,6 +133,7 @@ def late_run(request):
     return p, gelswell.simulate(p, tau_end=3000.0)
 
 
+@pytest.mark.slow
 def test_late_time_fem_stretch_is_the_root(late_run):
     p, res = late_run
     root = gelswell.equilibrium_state(p).stretch

@@ -55,6 +55,7 @@ def _run(solver, tol, name="membrane-2.24MPa", **extra):
     return simulate(p, solver=solver, hours=15, profile_tau=HOURS * 3600 / spt, **opts)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", ["fem", "fd"])
 def test_the_error_follows_time_tol(solver):
     """10x tighter than the default (3e-4 -> 3e-5): the time error falls at least 5-fold
@@ -143,7 +144,7 @@ def test_newton_accepted_early_gives_the_results_of_newton_to_round_off(name, mo
 
 def test_a_coarse_mesh_starts_without_newton_failures(monkeypatch):
     """Adaptive 1-D runs start with a step of at least the surface cell's thickness squared
-    (fem/solver.py FemRun._first_step; 30 cells: 1.2e-6 instead of 1e-8).  From 1e-8 the
+    (fem/solver.py FemStepper._first_step; 30 cells: 1.2e-6 instead of 1e-8).  From 1e-8 the
     first step of 30 cells has no solution with J > 1 and doubles five times, for 524
     failed Newton iterations and about 11000 guard halvings: more than the rest of the run.
     The reference is the same run with numerics.first_step as it is: the stretch at
@@ -156,7 +157,7 @@ def test_a_coarse_mesh_starts_without_newton_failures(monkeypatch):
         assert new.stats.get("newton_iterations_failed", 0) == 0
         assert new.stats["rejected"] == 0 and new.stats["newton_step_halvings"] == 0
         with monkeypatch.context() as m:
-            m.setattr(fem_solver.FemRun, "_first_step", lambda self: self.num.first_step)
+            m.setattr(fem_solver.FemStepper, "_first_step", lambda self: self.num.first_step)
             old = _run("fem", 5e-4, name)
         assert old.stats["newton_iterations_failed"] > 100 and old.stats["rejected"] >= 3
         T = HOURS * 3600

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_cli
 from mpi4py import MPI
 
 import gelswell.fem.solver  # noqa: F401  (PETSc initialised on every rank, collectively)
-from gelswell.cli import main
 from gelswell.errors import ParameterError
 from gelswell.model.presets import preset
 from gelswell.studies import sweep
@@ -30,15 +30,6 @@ def membrane(**values):
     return preset("membrane-2.24MPa").with_values({**FAST, **values})
 
 
-def run_cli(argv, capsys):
-    try:
-        rc = main(list(argv))
-    except SystemExit as exc:  # argparse usage errors
-        rc = exc.code
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
 def finished_cases(cases: Path) -> dict[str, int]:
     """Finished case folders (not the hidden temporary ones) -> mtime of their summary."""
     return {d.name: (d / "summary.json").stat().st_mtime_ns
@@ -46,6 +37,7 @@ def finished_cases(cases: Path) -> dict[str, int]:
 
 
 # ----------------------------------------------------------- parallel modes ----
+@pytest.mark.slow
 def test_serial_and_jobs2_give_identical_csv(tmp_path):
     a = sweep.run_sweep(membrane(), KEY, GM, solver="fd", out=tmp_path / "serial",
                         comm=MPI.COMM_SELF)
@@ -100,6 +92,7 @@ def test_mpi_sweep_equals_serial(tmp_path_factory):
 
 
 # -------------------------------------------------------------------- cache ----
+@pytest.mark.slow
 def test_killed_sweep_restarts_without_recomputing(tmp_path):
     out = tmp_path / "killed"
     values = [1e5, 2e5, 5e5, 1e6, 2e6, 5e6]
@@ -141,6 +134,7 @@ def test_killed_sweep_restarts_without_recomputing(tmp_path):
 
 
 # ----------------------------------------------------------------- failures ----
+@pytest.mark.slow
 def test_failed_case_is_a_row_and_the_others_finish(tmp_path, capsys):
     out = tmp_path / "fail"
     # one Newton iteration per step cannot converge: a real SolverFailure in case 1
@@ -169,6 +163,7 @@ def test_failed_case_is_a_row_and_the_others_finish(tmp_path, capsys):
 
 
 # ------------------------------------------------------ transient vs roots ----
+@pytest.mark.slow
 def test_transient_final_values_equal_the_roots(tmp_path):
     G = [1e3, 1e5, 1e7]       # nearly free to stiff; default end time (200 h)
     fem = sweep.run_sweep(preset("membrane-2.24MPa"), KEY, G, solver="fem",

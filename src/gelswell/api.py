@@ -12,13 +12,11 @@ import math
 import sys
 from pathlib import Path
 
-from gelswell.errors import ParameterError, SolverFailure
+from gelswell.errors import ParameterError
 from gelswell.geometry.radial import CREASE_SWELLING_RATIO, creasing
 from gelswell.model import equilibrium, timescale
 from gelswell.model.parameters import Numerics, Parameters
-from gelswell.mpi import is_root
-from gelswell.results import SwellingResult, outdir
-from gelswell.stepping import ringing_amplitude
+from gelswell.results import SwellingResult, checkpoint, outdir
 
 #: solver name -> module implementing ``solve(params, tau_end, *, seconds_per_tau, ...)``
 SOLVERS = {"fem": "gelswell.fem.solver", "fd": "gelswell.reduced.fd"}
@@ -142,7 +140,8 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
     the XDMF file of the FEM solver); it is checked before any computation, and the files of
     an earlier run in it are removed (:func:`gelswell.results.outdir.prepare`).  The fd
     solver's points are ``numerics.fd_points`` unless ``n_points`` is given.  A run whose
-    stretch still oscillates from step to step at the end raises :class:`SolverFailure`.
+    stretch still oscillates from step to step at the end raises :class:`SolverFailure`
+    (:func:`gelswell.driver.check_ringing`).
     Returns a :class:`SwellingResult`.
     """
     if solver not in SOLVERS:
@@ -156,54 +155,20 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
     if out_dir is not None:
         outdir.prepare(out_dir, need_bytes=_out_bytes(params, solver), comm=comm)
     module = importlib.import_module(SOLVERS[solver])
-    res = module.solve(params, tau, seconds_per_tau=spt, out_dir=out_dir, progress=progress,
-                       comm=comm, **options)
-    if res is not None:
-        check_ringing(res, out_dir)
-    return res
-
-
-#: ringing left at the end of a run above this stretch amplitude is a failure (exit 3)
-RINGING_FAIL_AMPLITUDE = 1e-4
-
-
-def check_ringing(res: SwellingResult, out_dir=None) -> None:
-    """Look for Crank-Nicolson ringing left at the end of a run: the last steps' stretch
-    increments alternating in sign, each above :data:`gelswell.stepping.RINGING_TOL`.  An
-    amplitude above :data:`RINGING_FAIL_AMPLITUDE` (the final stretch is off by about that
-    much) raises :class:`SolverFailure`; a smaller one is recorded as
-    ``stats["ringing_amplitude_at_end"]``."""
-    amp = ringing_amplitude(res.stretch)
-    if amp is None:
-        return
-    save = out_dir is not None and is_root()
-    if amp <= RINGING_FAIL_AMPLITUDE:
-        res.stats["ringing_amplitude_at_end"] = amp
-        if save:
-            res.save_summary(out_dir)
-        return
-    res.complete = False
-    res.message = (f"the surface stretch oscillates from step to step at the end of the run "
-                   f"(amplitude {amp:.3g}): the steps are too large for theta = "
-                   f"{res.parameters.get('numerics.theta')}; use numerics.theta=1 or more "
-                   "numerics.n_steps.")
-    if save:
-        res.save(out_dir)
-    raise SolverFailure(res.message, res)
+    return module.solve(params, tau, seconds_per_tau=spt, out_dir=out_dir, progress=progress,
+                        comm=comm, ringing_check=True, **options)
 
 
 def resume(out_dir: str | Path, *, progress: bool = False, comm=None) -> SwellingResult:
-    """Continue the interrupted fem run in ``out_dir`` from its last checkpoint (written at
-    every profile output time of a serial run) to its end time; the result is that of the
-    uninterrupted run (the same steps), saved into ``out_dir``."""
+    """Continue the interrupted run (fem or fd) in ``out_dir`` from its last checkpoint
+    (written at every profile output time of a serial run) to its end time; the result is
+    that of the uninterrupted run (the same steps), saved into ``out_dir``."""
     out = Path(out_dir)
     if not out.is_dir():
         raise ParameterError(f"--resume {str(out)!r}: no such folder.")
     message = outdir.check(out)
     if message:
         raise ParameterError(message)
-    from gelswell.fem.solver import resume as fem_resume
-    res = fem_resume(out, progress=progress and sys.stderr.isatty(), comm=comm)
-    if res is not None:
-        check_ringing(res, out)
-    return res
+    data = checkpoint.load(out)
+    module = importlib.import_module(SOLVERS[data["meta"]["solver"]])
+    return module.resume(out, data, progress=progress and sys.stderr.isatty(), comm=comm)

@@ -11,6 +11,8 @@ is a smooth refinement: every step halves, and the time-integration order is obs
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from scipy.optimize import brentq
@@ -72,99 +74,6 @@ def ringing_amplitude(values, steps: int = RINGING_STEPS, tol: float = RINGING_T
 
 
 # ------------------------------------------------------------- the step loop ----
-class StepRejected(Exception):
-    """Raised by a :func:`march` ``attempt``: the step failed and is to be halved."""
-
-
-#: Returned by a :func:`march` ``attempt``: give up the current grid time and merge what is
-#: left of its step into the next one (the FEM solver's first steps on coarse meshes).
-MERGE = object()
-
-
-def march(grid: np.ndarray, *, theta: float, n_startup: int, max_cutbacks: int, attempt,
-          accept, give_up, stats: dict, outputs: np.ndarray, snapshot, at_grid_time=None,
-          bar=None, checkpoint=None, start: dict | None = None) -> float:
-    """Step from ``grid[0] = 0`` through every grid time to ``grid[-1]``; returns the end time.
-
-    The theta-method weight is 1 (backward Euler, the Rannacher start-up) for the first
-    ``n_startup`` grid steps and ``theta`` after.  A failed step is halved, up to
-    ``max_cutbacks`` times in a row, and then the run stops.  Callbacks:
-
-    * ``attempt(k, tau, dt, th)`` tries the step from ``tau`` to ``tau + dt`` toward grid time
-      ``k``; returns None on success, :data:`MERGE`, or raises :class:`StepRejected`;
-    * ``accept(tau)`` after each successful step (``tau`` the new time);
-    * ``snapshot(tau)`` at ``tau = 0``, then once at the first grid time at or past each
-      of the sorted output times ``outputs`` (once, however many it passes), and at the end
-      if the last snapshot was earlier;
-    * ``at_grid_time(tau)`` (optional) when grid time ``tau`` is reached;
-    * ``give_up(tau, dt, reason)`` returns the message of the :class:`SolverFailure` raised
-      after the last halving.
-
-    ``stats`` counts ``steps``, ``rejected`` (failed attempts) and ``cutbacks`` (halvings).
-    ``checkpoint(position)`` (optional) follows every snapshot after ``tau = 0``, with the
-    loop's position (a dict); ``start=position`` continues from such a position (no snapshot
-    at its time: it was made before the checkpoint).
-    """
-    if start is None:
-        tau = 0.0
-        snapshot(tau)
-        last_snapshot, next_output, k0 = tau, 0, 1
-    else:
-        tau, last_snapshot = float(start["tau"]), float(start["last_snapshot"])
-        next_output, k0 = int(start["next_output"]), int(start["k"]) + 1
-        if bar is not None:
-            bar.update(k0 - 1)
-    for k in range(k0, len(grid)):
-        th = 1.0 if k <= n_startup else theta
-        tau, merged = _grid_step(grid, k, tau, th, attempt=attempt, accept=accept,
-                                 give_up=give_up, stats=stats, max_cutbacks=max_cutbacks)
-        if bar is not None:
-            bar.update(1)
-        if merged:
-            continue
-        if at_grid_time is not None:
-            at_grid_time(tau)
-        due = False
-        while next_output < len(outputs) and tau >= outputs[next_output] * (1 - 1e-12):
-            next_output += 1
-            due = True
-        if due:
-            snapshot(tau)
-            last_snapshot = tau
-            if checkpoint is not None:
-                checkpoint({"k": k, "tau": tau, "next_output": next_output,
-                            "last_snapshot": last_snapshot})
-    if last_snapshot < tau:
-        snapshot(tau)
-    return tau
-
-
-def _grid_step(grid, k, tau, th, *, attempt, accept, give_up, stats, max_cutbacks):
-    """The steps from ``tau`` to grid time ``k`` (halved on failure); (new tau, merged)."""
-    from gelswell.errors import SolverFailure
-    target = float(grid[k])
-    halvings = 0
-    while tau < target * (1 - 1e-14):
-        dt = min(target - tau, (target - float(grid[k - 1])) / 2**halvings)
-        try:
-            outcome = attempt(k, tau, dt, th)
-        except StepRejected as exc:
-            stats["rejected"] += 1
-            halvings += 1
-            if halvings > max_cutbacks:
-                raise SolverFailure(give_up(tau, dt, str(exc))) from None
-            stats["cutbacks"] += 1
-            continue
-        if outcome is MERGE:
-            stats["rejected"] += 1
-            return tau, True
-        tau += dt
-        stats["steps"] += 1
-        accept(tau)
-    return tau, False
-
-
-# ---------------------------------------------------------- adaptive steps ----
 #: step-size controller: safety factor and the limits of the step ratio
 SAFETY, GROW_MAX, SHRINK_MIN = 0.9, 2.0, 0.2
 #: the longest step as a fraction of the time reached, by default (numerics.max_step_ratio:
@@ -176,6 +85,178 @@ STRETCH = 0.2
 MAX_MERGES = 20
 
 
+class StepRejected(Exception):
+    """Raised by a stepper's ``solve_step``: the step failed and is to be halved."""
+
+
+#: Returned by a stepper's ``solve_step``: give up the current grid time and merge what is
+#: left of its step into the next one (the FEM solver's first steps on coarse meshes).
+MERGE = object()
+
+
+class Stepper(Protocol):
+    """What the step loops (:func:`march`, :func:`march_adaptive`) need of a solver; the
+    FEM's :class:`gelswell.fem.solver.FemStepper` and the FD's
+    :class:`gelswell.reduced.fd.FdStepper` implement it, the run driver
+    (:mod:`gelswell.driver`) adds what it needs for the outputs and checkpoints."""
+
+    def solve_step(self, tau: float, dt: float, th: float, guess, may_merge: bool):
+        """Solve the step from ``tau`` to ``tau + dt`` with the theta-weight ``th`` into the
+        trial state, from the initial iterate ``guess`` (the adaptive loop's predictor, or
+        None).  None on success, :data:`MERGE` (only if ``may_merge``), or raises
+        :class:`StepRejected`."""
+
+    def trial(self) -> np.ndarray:
+        """A copy of the trial state of the last solved step."""
+
+    def commit(self, tau: float, dt: float, th: float) -> None:
+        """The trial state becomes the current state (the step from ``tau`` taken)."""
+
+    def error_norm(self, est, x_new, x_old) -> float:
+        """The size of the error estimate ``est`` relative to the state's (the same on
+        every process)."""
+
+
+class Listener(Protocol):
+    """What the step loops tell the run that drives them (:class:`gelswell.driver.Run`)."""
+
+    def accepted(self, tau: float) -> None:
+        """A step was accepted; ``tau`` is the new time."""
+
+    def output(self, tau: float) -> None:
+        """An output time (or the end) is reached: the profiles at ``tau``."""
+
+    def checkpoint(self, position: dict) -> None:
+        """The loop's position after an output (``start=position`` continues from it)."""
+
+    def give_up(self, tau: float, dt: float, reason: str) -> str:
+        """The sentence of the :class:`SolverFailure` after the last halving."""
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """When a run steps: the end time, the output times, the theta-method, the halvings
+    allowed and either the geometric ``grid`` or (``grid`` None) the adaptive steps'
+    ``first_step``, ``tol`` and ``max_step_ratio``.  ``damp_ringing`` (geometric steps):
+    backward Euler from the first Crank-Nicolson ringing of the stretch on (the run's
+    :class:`Counts` ``damped_from``)."""
+
+    tau_end: float
+    outputs: np.ndarray
+    theta: float
+    n_startup: int
+    max_cutbacks: int
+    grid: np.ndarray | None = None
+    first_step: float = 0.0
+    tol: float = 0.0
+    max_step_ratio: float = MAX_STEP_RATIO
+    damp_ringing: bool = False
+
+    @property
+    def adaptive(self) -> bool:
+        return self.grid is None
+
+
+@dataclass
+class Counts:
+    """The step loop's counters: accepted ``steps``, ``rejected`` attempts (of them
+    ``rejected_error`` by the adaptive error estimate), ``cutbacks`` (halvings after failed
+    Newton iterations), and ``damped_from`` (the time from which ringing is damped)."""
+
+    steps: int = 0
+    rejected: int = 0
+    cutbacks: int = 0
+    rejected_error: int | None = None
+    damped_from: float | None = None
+
+    def stats(self) -> dict:
+        out = {"steps": self.steps, "cutbacks": self.cutbacks, "rejected": self.rejected}
+        if self.rejected_error is not None:
+            out["rejected_error"] = self.rejected_error
+        if self.damped_from is not None:
+            out["ringing_damped_from_tau"] = self.damped_from
+        return out
+
+
+def run_loop(schedule: Schedule, stepper: Stepper, listener: Listener, counts: Counts,
+             start: dict | None = None) -> float:
+    """:func:`march_adaptive` or :func:`march`, as ``schedule`` says; returns the end time."""
+    if schedule.adaptive:
+        return march_adaptive(schedule, stepper, listener, counts, start)
+    return march(schedule, stepper, listener, counts, start)
+
+
+def march(schedule: Schedule, stepper: Stepper, listener: Listener, counts: Counts,
+          start: dict | None = None) -> float:
+    """Step from ``grid[0] = 0`` through every time of ``schedule.grid`` to its last;
+    returns the end time.
+
+    The theta-method weight is 1 (backward Euler, the Rannacher start-up) for the first
+    ``n_startup`` grid steps and after ringing was found (``counts.damped_from``), and
+    ``theta`` otherwise.  A failed step is halved, up to ``max_cutbacks`` times in a row,
+    and then the run stops (:class:`SolverFailure` with the listener's ``give_up``).  The
+    listener hears of every accepted step, of the output at ``tau = 0``, then at the first
+    grid time at or past each of the sorted output times (once, however many it passes)
+    and at the end if the last output was earlier; ``checkpoint(position)`` follows every
+    output after ``tau = 0``, and ``start=position`` continues from such a position (no
+    output at its time: it was made before the checkpoint).
+    """
+    grid, outputs = schedule.grid, schedule.outputs
+    if start is None:
+        tau = 0.0
+        listener.output(tau)
+        last_output, next_output, k0 = tau, 0, 1
+    else:
+        tau, last_output = float(start["tau"]), float(start["last_snapshot"])
+        next_output, k0 = int(start["next_output"]), int(start["k"]) + 1
+    for k in range(k0, len(grid)):
+        th = 1.0 if k <= schedule.n_startup else schedule.theta
+        tau, merged = _grid_step(schedule, k, tau, th, stepper, listener, counts)
+        if merged:
+            continue
+        due = False
+        while next_output < len(outputs) and tau >= outputs[next_output] * (1 - 1e-12):
+            next_output += 1
+            due = True
+        if due:
+            listener.output(tau)
+            last_output = tau
+            listener.checkpoint({"k": k, "tau": tau, "next_output": next_output,
+                                 "last_snapshot": last_output})
+    if last_output < tau:
+        listener.output(tau)
+    return tau
+
+
+def _grid_step(schedule, k, tau, th, stepper, listener, counts):
+    """The steps from ``tau`` to grid time ``k`` (halved on failure); (new tau, merged)."""
+    from gelswell.errors import SolverFailure
+    grid = schedule.grid
+    target = float(grid[k])
+    halvings = 0
+    while tau < target * (1 - 1e-14):
+        dt = min(target - tau, (target - float(grid[k - 1])) / 2**halvings)
+        th_step = 1.0 if counts.damped_from is not None else th
+        try:
+            outcome = stepper.solve_step(tau, dt, th_step, None, k < len(grid) // 4)
+        except StepRejected as exc:
+            counts.rejected += 1
+            halvings += 1
+            if halvings > schedule.max_cutbacks:
+                raise SolverFailure(listener.give_up(tau, dt, str(exc))) from None
+            counts.cutbacks += 1
+            continue
+        if outcome is MERGE:
+            counts.rejected += 1
+            return tau, True
+        stepper.commit(tau, dt, th_step)
+        tau += dt
+        counts.steps += 1
+        listener.accepted(tau)
+    return tau, False
+
+
+# ---------------------------------------------------------- adaptive steps ----
 def predict(times, states, tau_new):
     """Lagrange extrapolation of the last ``len(times)`` (1 to 3) states to ``tau_new``."""
     out = np.zeros_like(states[-1])
@@ -211,23 +292,10 @@ def error_factor(times, dt: float, order: int) -> float:
     return h * h / (2 * (h + h1) * (h + h1 + h2) + h * h)
 
 
-class AdaptiveStepper:
-    """What :func:`march_adaptive` needs of a solver (FEM and FD implement it).
-
-    * ``solve_step(tau, dt, th, guess)``: solve the step from ``tau`` (``guess`` an initial
-      iterate or None); None on success (the new state held as the trial), :data:`MERGE`,
-      or raises :class:`StepRejected`;
-    * ``trial()``: the trial state; ``commit(tau, dt, th)``: make it the current state;
-    * ``error_norm(est, x_new, x_old)``: the size of the error estimate ``est`` relative to
-      the state's (the same on every process).
-    """
-
-
-def march_adaptive(tau_end: float, *, first_step: float, tol: float, theta: float,
-                   n_startup: int, max_cutbacks: int, stepper, accept, give_up, stats: dict,
-                   outputs: np.ndarray, snapshot, bar=None, checkpoint=None,
-                   start: dict | None = None, max_step_ratio: float = MAX_STEP_RATIO) -> float:
-    """Error-controlled steps from 0 to ``tau_end``, landing exactly on every output time.
+def march_adaptive(schedule: Schedule, stepper: Stepper, listener: Listener, counts: Counts,
+                   start: dict | None = None) -> float:
+    """Error-controlled steps from 0 to ``schedule.tau_end``, landing exactly on every
+    output time; returns the end time.
 
     The first ``max(n_startup, 2)`` steps are backward Euler; the first two have the size
     ``first_step`` (the state at tau = 0 is no solution of the scheme: the jump at 0+), the
@@ -238,44 +306,41 @@ def march_adaptive(tau_end: float, *, first_step: float, tol: float, theta: floa
     per unit of log-time (``tol h / (tau + h)`` per step), so that the error follows ``tol``
     proportionally.  A step over the limit is retried with the step the controller proposes;
     a step whose Newton iteration fails is halved, up to ``max_cutbacks`` times in a row, and
-    then the run stops (``give_up``).  Steps grow at most :data:`GROW_MAX`-fold and to at
-    most ``max_step_ratio`` of the time reached.  ``snapshot`` at 0, at every output time
-    and at the end; ``checkpoint(position)`` after every snapshot after 0, and
+    then the run stops (``listener.give_up``).  Steps grow at most :data:`GROW_MAX`-fold and
+    to at most ``max_step_ratio`` of the time reached.  The listener hears of every accepted
+    step and of the outputs at 0, at every output time and at the end;
+    ``checkpoint(position)`` follows every output after 0 but the last, and
     ``start=position`` continues from such a position (the same steps after).
-
-    ``stats`` counts ``steps``, ``rejected`` (all failed attempts), ``rejected_error`` (of
-    them, by the error estimate) and ``cutbacks`` (Newton failures halved).
     """
-    loop = _Adaptive(tau_end, first_step, tol, theta, max(n_startup, 2), max_cutbacks,
-                     max_step_ratio, stepper, give_up, stats, outputs, start)
+    loop = _Adaptive(schedule, stepper, listener, counts, start)
     if start is None:
-        snapshot(0.0)
-    while loop.tau < tau_end * (1 - 1e-14):
+        listener.output(0.0)
+    while loop.tau < schedule.tau_end * (1 - 1e-14):
         landing = loop.attempt()
         if landing is None:
             continue
-        accept(loop.tau)
-        if bar is not None:
-            bar.update(1)
+        listener.accepted(loop.tau)
         if landing:
             loop.next_stop += 1
-            snapshot(loop.tau)
-            if checkpoint is not None and loop.next_stop < len(loop.stops):
-                checkpoint(loop.position())
+            listener.output(loop.tau)
+            if loop.next_stop < len(loop.stops):
+                listener.checkpoint(loop.position())
     return loop.tau
 
 
 class _Adaptive:
     """The state of :func:`march_adaptive`: time, proposed step, predictor history."""
 
-    def __init__(self, tau_end, first_step, tol, theta, n_be, max_cutbacks, max_step_ratio,
-                 stepper, give_up, stats, outputs, start):
-        self.tol, self.theta, self.n_be, self.max_cutbacks = tol, theta, n_be, max_cutbacks
-        self.max_step_ratio = max_step_ratio
-        self.stepper, self.give_up, self.stats = stepper, give_up, stats
-        self.first_step = float(first_step)
-        stats.setdefault("rejected_error", 0)
-        outputs = np.asarray(outputs, dtype=float)
+    def __init__(self, schedule, stepper, listener, counts, start):
+        tau_end = schedule.tau_end
+        self.tol, self.theta = schedule.tol, schedule.theta
+        self.n_be, self.max_cutbacks = max(schedule.n_startup, 2), schedule.max_cutbacks
+        self.max_step_ratio = schedule.max_step_ratio
+        self.stepper, self.give_up, self.counts = stepper, listener.give_up, counts
+        self.first_step = float(schedule.first_step)
+        if counts.rejected_error is None:
+            counts.rejected_error = 0
+        outputs = np.asarray(schedule.outputs, dtype=float)
         self.stops = np.unique(np.concatenate([outputs[(outputs > 0) & (outputs < tau_end)],
                                                [tau_end]]))
         if start is None:
@@ -315,12 +380,12 @@ class _Adaptive:
         guess = (predict(self.times[-need:], self.states[-need:], self.tau + step)
                  if len(self.times) >= need and self.done >= 2 else None)
         try:
-            outcome = self.stepper.solve_step(self.tau, step, th, guess)
+            outcome = self.stepper.solve_step(self.tau, step, th, guess, self.counts.steps == 0)
         except StepRejected as exc:
             self._newton_failed(step, str(exc))
             return None
         if outcome is MERGE:
-            self.stats["rejected"] += 1
+            self.counts.rejected += 1
             self.merges += 1
             if self.merges > MAX_MERGES:
                 raise SolverFailure(self.give_up(self.tau, step, "no solution of the first "
@@ -342,11 +407,11 @@ class _Adaptive:
 
     def _newton_failed(self, step, reason):
         from gelswell.errors import SolverFailure
-        self.stats["rejected"] += 1
+        self.counts.rejected += 1
         self.failures += 1
         if self.failures > self.max_cutbacks:
             raise SolverFailure(self.give_up(self.tau, step, reason)) from None
-        self.stats["cutbacks"] += 1
+        self.counts.cutbacks += 1
         if self.done < 2:
             self.first_step = step / 2
         else:
@@ -354,8 +419,8 @@ class _Adaptive:
 
     def _too_large(self, step, err, order):
         from gelswell.errors import SolverFailure
-        self.stats["rejected"] += 1
-        self.stats["rejected_error"] += 1
+        self.counts.rejected += 1
+        self.counts.rejected_error += 1
         self.failures += 1
         if self.failures > self.max_cutbacks + 8:
             raise SolverFailure(self.give_up(
@@ -367,7 +432,7 @@ class _Adaptive:
         self.stepper.commit(self.tau, step, th)
         self.tau = float(self.stops[self.next_stop]) if landing else self.tau + step
         self.done += 1
-        self.stats["steps"] += 1
+        self.counts.steps += 1
         self.times.append(self.tau)
         self.states.append(x_new)
         del self.times[:-3], self.states[:-3]

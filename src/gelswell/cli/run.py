@@ -33,7 +33,7 @@ def cmd_resume(args) -> int:
         if is_root():
             sys.stderr.write(f"gelswell run: {exc}\n")
         return EXIT_NOT_CONVERGED
-    return _report(res, res.parameters.get("name", "run"), "fem", Path(args.resume))
+    return _report(res, res.parameters.get("name", "run"), res.solver, Path(args.resume))
 
 
 def _report(res, name: str, solver: str, out: Path) -> int:
@@ -85,7 +85,7 @@ def add(sub) -> None:
                    "either when stderr is not a terminal)")
     q.add_argument("--no-fields", action="store_true", help="fem: no fields.xdmf/fields.h5 "
                    "(the one output HDF5 writes as the run goes, not whole-or-nothing)")
-    q.add_argument("--resume", metavar="DIR", help="continue the interrupted serial fem run "
-                   "in DIR from its last checkpoint (DIR/checkpoint.npz, written at every "
+    q.add_argument("--resume", metavar="DIR", help="continue the interrupted serial run (fem "
+                   "or fd) in DIR from its last checkpoint (DIR/checkpoint.npz, written at every "
                    "profile output time), with its own parameters and end time")
     q.set_defaults(func=cmd_run)

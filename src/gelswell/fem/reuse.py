@@ -28,7 +28,7 @@ class Built:
     prob: object           # fem.problem.MixedProblem
     parts: tuple           # fem.snes.snes_parts
     post: object           # fem.post.Post
-    weights: tuple | None = None  # FemRun._displacement_weights
+    weights: tuple | None = None  # fem.solver.DisplacementNorm._weights
 
 
 _CACHE: "OrderedDict[tuple, Built]" = OrderedDict()
@@ -39,7 +39,8 @@ def key(params: Parameters) -> tuple | None:
     if params.geometry.on_mesh:
         return None
     num, m = params.numerics, params.material
-    return (params.geometry, m.J0, m.stress_unit, params.membrane.law, num.n_elements,
+    return (params.geometry, m.J0, m.stress_unit, params.membrane.law, m.permeability,
+            num.n_elements,
             num.grading, num.degree_u, num.degree_mu, num.quadrature_degree, num.log_floor)
 
 

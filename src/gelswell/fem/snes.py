@@ -150,10 +150,14 @@ class AdaptiveNewtonTest:
         self.atol, self.rtol, self.max_it = (numerics.snes_atol, numerics.snes_rtol,
                                              numerics.snes_max_it)
         self.guard = guard
-        self.norm = None           # set for each step: norm(update, iterate) / tolerance
+        self._step = None          # for_step: (norm, the step's old state, tolerance)
         self.accepted_early = 0
         self._f0 = self._f_prev = 0.0     # the step's first and the last residual norm
         self._halvings = 0
+
+    def for_step(self, norm, x_old, tol) -> None:
+        """The error measure of the next step: ``norm(update, iterate, x_old) / tol``."""
+        self._step = (norm, x_old, tol)
 
     def __call__(self, snes, it, norms):
         R = PETSc.SNES.ConvergedReason
@@ -174,9 +178,10 @@ class AdaptiveNewtonTest:
             return R.CONVERGED_FNORM_RELATIVE
         shortened = self.guard.halvings != self._halvings
         self._halvings = self.guard.halvings
-        if (self.norm is not None and not shortened and fnorm <= ACCEPT_RESIDUAL_DROP * f0
+        if (self._step is not None and not shortened and fnorm <= ACCEPT_RESIDUAL_DROP * f0
                 and fnorm < f_prev):
-            left = self.norm(snes.getSolutionUpdate().array, snes.getSolution().array)
+            norm, x_old, tol = self._step
+            left = norm(snes.getSolutionUpdate().array, snes.getSolution().array, x_old) / tol
             if left * (fnorm / f_prev) <= ACCEPT_ERROR_FRACTION:
                 self.accepted_early += 1
                 return R.CONVERGED_SNORM_RELATIVE

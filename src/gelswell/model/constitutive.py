@@ -15,76 +15,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
-# ---------------------------------------------------------------- backend ----
-_UFL_EXPR: type | None = None
-
-
-def _is_ufl(*xs: Any) -> bool:
-    global _UFL_EXPR
-    if _UFL_EXPR is None:  # import once: this is called for every constitutive evaluation
-        try:
-            from ufl.core.expr import Expr as _UFL_EXPR
-        except ImportError:  # pragma: no cover - ufl always present with dolfinx
-            return False
-    return any(isinstance(x, _UFL_EXPR) for x in xs)
-
-
-class _NumpyOps:
-    ln = staticmethod(np.log)
-    det = staticmethod(np.linalg.det)
-    inv = staticmethod(np.linalg.inv)
-    tr = staticmethod(np.trace)
-
-    @staticmethod
-    def transpose(A):
-        return np.swapaxes(A, -1, -2)
-
-    @staticmethod
-    def inner(A, B):
-        return np.sum(A * B)
-
-    @staticmethod
-    def dot(A, B):
-        return A @ B
-
-    @staticmethod
-    def identity(A):
-        return np.eye(A.shape[-1])
-
-
-class _UflOps:
-    def __init__(self):
-        import ufl
-        self.ufl = ufl
-        self.ln = ufl.ln
-        self.det = ufl.det
-        self.inv = ufl.inv
-        self.tr = ufl.tr
-        self.inner = ufl.inner
-        self.dot = ufl.dot
-
-    @staticmethod
-    def transpose(A):
-        return A.T
-
-    def identity(self, A):
-        return self.ufl.Identity(A.ufl_shape[0])
-
-
-_NUMPY = _NumpyOps()
-_UFL: _UflOps | None = None
-
-
-def ops(*xs: Any):
-    """The math backend for these arguments (UFL if any is a UFL expression)."""
-    global _UFL
-    if _is_ufl(*xs):
-        if _UFL is None:
-            _UFL = _UflOps()
-        return _UFL
-    return _NUMPY
+from gelswell.model import laws
+from gelswell.model.backend import NUMPY_OPS, ops  # noqa: F401  (ops: the backend of the law)
 
 
 # ------------------------------------------------------------ coefficients ----
@@ -105,13 +37,15 @@ class Coefficients:
     #: log_floor (UFL only).  Solvers use it so that a Newton iterate with J <= 1 gives a
     #: finite residual; converged states stay far above it (J >= J0), where it is exact.
     log_floor: float = 0.0
+    #: D(J)/D0 (:mod:`gelswell.model.laws`; ``material.permeability``)
+    permeability: laws.Permeability = laws.get("paper")
 
     @classmethod
     def from_parameters(cls, params) -> "Coefficients":
         m = params.material
         return cls(n=params.n, alpha=m.alpha, chi0=m.chi0, chi1=m.chi1, beta=m.beta,
                    delta=m.delta, g_m=params.g_m, h_over_a=params.h_over_a,
-                   law=params.membrane.law)
+                   law=params.membrane.law, permeability=laws.get(m.permeability))
 
 
 # ------------------------------------------------------------- mixing ----
@@ -137,7 +71,7 @@ def _ln_guarded(x, floor):
 def mu_mix(J, c: Coefficients):
     """Mixing part of the chemical potential, dW_mix/dJ (eq. 11); also the osmotic pressure Pi."""
     o = ops(J)
-    if c.log_floor > 0 and o is not _NUMPY:
+    if c.log_floor > 0 and o is not NUMPY_OPS:
         log_term = _ln_guarded(J - 1, c.log_floor) - o.ln(J)
     else:
         log_term = o.ln((J - 1) / J)
@@ -188,13 +122,15 @@ def true_stress(F, mu, c: Coefficients):
 
 
 def permeability(J, c: Coefficients):
-    """D(J)/D0 = (J - 1 + delta) J^(beta - 1) (eq. 15 with the section 2.8 start-up shift)."""
-    return (J - 1 + c.delta) * J ** (c.beta - 1)
+    """D(J)/D0 of the law ``c.permeability`` (by default the paper's,
+    (J - 1 + delta) J^(beta - 1): eq. 15 with the section 2.8 start-up shift)."""
+    return c.permeability(J, c)
 
 
 def permeability_unshifted(J, c: Coefficients):
-    """D(J)/D0 = (J - 1)/J J^beta (eq. 15 as the paper quotes it)."""
-    return (J - 1) / J * J ** c.beta
+    """D(J)/D0 behind the paper time scale (the paper's law: (J - 1)/J J^beta, eq. 15 as the
+    paper quotes it)."""
+    return c.permeability.unshifted(J, c)
 
 
 def mobility(F, c: Coefficients):

@@ -11,60 +11,42 @@ weak form.  In units of (kT/Omega) a (``a`` = ``geometry.a``), with g_m = G_m Om
   w = G_m/2 (l1^2 + l2^2 + (l1 l2)^-2 - 3); on a sphere P_m = 2 G_m (h/a) (lambda^-1 - lambda^-7);
 * ``none``: free swelling.
 
-Every function works on floats, NumPy arrays and UFL expressions.
+Every function works on floats, NumPy arrays and UFL expressions; the laws are the objects
+of :mod:`gelswell.model.laws` (``laws.MembraneLaw``), chosen by ``membrane.law``.
 """
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from gelswell.model import laws
+
 if TYPE_CHECKING:
     from gelswell.model.constitutive import Coefficients
 
+#: the laws of this version (others: gelswell.model.laws.register)
 LAWS = ("none", "paper", "thin-shell")
 
 
-def _unknown(c) -> ValueError:
-    return ValueError(f"unknown membrane law {c.law!r}")
+def law(c: Coefficients) -> laws.MembraneLaw:
+    """The membrane law of the Coefficients (``membrane.law``, :mod:`gelswell.model.laws`)."""
+    return laws.get(c.law, "membrane")
 
 
 def energy(l1, l2, c: Coefficients):
     """Surface energy per reference area, (h/a) w(l1, l2), in (kT/Omega) a."""
-    k = c.g_m * c.h_over_a
-    if c.law == "none":
-        return 0.0 * l1
-    if c.law == "paper":
-        L = (l1 * l2) ** 0.5
-        return 2 * k * (L**5 / 5 + 1 / L)
-    if c.law == "thin-shell":
-        return k / 2 * (l1**2 + l2**2 + (l1 * l2) ** -2 - 3)
-    raise _unknown(c)
+    return law(c).energy(l1, l2, c.g_m * c.h_over_a)
 
 
 def energy_dl1(l1, l2, c: Coefficients):
     """d/dl1 of :func:`energy` (the law is symmetric: swap the arguments for d/dl2)."""
-    k = c.g_m * c.h_over_a
-    if c.law == "none":
-        return 0.0 * l1
-    if c.law == "paper":
-        L = (l1 * l2) ** 0.5
-        return k * (L**5 - 1 / L) / l1
-    if c.law == "thin-shell":
-        return k * (l1 - l1**-3 * l2**-2)
-    raise _unknown(c)
+    return law(c).energy_dl1(l1, l2, c.g_m * c.h_over_a)
 
 
 def energy_invariants(I1, Js, c: Coefficients):
     """:func:`energy` as a function of the surface invariants I1 = l1^2 + l2^2 and the area
     stretch Js = l1 l2 (what a curved 2-D or 3-D bath surface gives directly:
     I1 = tr C - N.C.N, Js = J |F^-T N|)."""
-    k = c.g_m * c.h_over_a
-    if c.law == "none":
-        return 0.0 * Js
-    if c.law == "paper":
-        return 2 * k * (Js**2.5 / 5 + Js**-0.5)
-    if c.law == "thin-shell":
-        return k / 2 * (I1 + Js**-2 - 3)
-    raise _unknown(c)
+    return law(c).energy_invariants(I1, Js, c.g_m * c.h_over_a)
 
 
 def pressure(lam, c: Coefficients):
@@ -75,24 +57,12 @@ def pressure(lam, c: Coefficients):
     ``paper`` (eq. 21): 2 G_m (h/a) (lambda^2 - lambda^-4);
     ``thin-shell``: 2 G_m (h/a) (lambda^-1 - lambda^-7); ``none``: 0.
     """
-    if c.law == "none":
-        return 0.0 * lam
-    if c.law == "paper":
-        return 2 * c.g_m * c.h_over_a * (lam**2 - lam**-4)
-    if c.law == "thin-shell":
-        return 2 * c.g_m * c.h_over_a * (lam**-1 - lam**-7)
-    raise _unknown(c)
+    return law(c).pressure(lam, c.g_m * c.h_over_a)
 
 
 def pressure_dlam(lam, c: Coefficients):
     """d P_m / d lambda (sphere)."""
-    if c.law == "none":
-        return 0.0 * lam
-    if c.law == "paper":
-        return 2 * c.g_m * c.h_over_a * (2 * lam + 4 * lam**-5)
-    if c.law == "thin-shell":
-        return 2 * c.g_m * c.h_over_a * (-lam**-2 + 7 * lam**-8)
-    raise _unknown(c)
+    return law(c).pressure_dlam(lam, c.g_m * c.h_over_a)
 
 
 def cylinder_pressure(lam, lam_z, c: Coefficients):

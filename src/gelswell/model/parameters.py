@@ -63,6 +63,7 @@ class Material:
     D0: float = 5.76e-11        # permeability parameter, m^2/s
     J0: float = 1.02            # initial swelling ratio (not perfectly dry)
     delta: float = 0.1          # start-up shift of the permeability, paper section 2.8
+    permeability: str = "paper"  # the law D(J)/D0 by name (gelswell.model.laws)
 
     def __post_init__(self) -> None:
         for name in ("T", "Omega", "N", "alpha", "D0"):
@@ -72,6 +73,11 @@ class Material:
         for name in ("beta", "delta"):
             _non_negative(f"material.{name}", getattr(self, name))
         _finite("material.J0", self.J0)
+        if not isinstance(self.permeability, str):
+            raise ParameterError(f"material.permeability = {self.permeability!r} is not "
+                                 "allowed: it is the name of a law (gelswell.model.laws).")
+        from gelswell.model import laws
+        laws.get(self.permeability)
         if self.J0 <= 1.0:
             raise ParameterError(
                 f"material.J0 = {self.J0!r} is not allowed: the initial swelling ratio must be "
@@ -135,10 +141,11 @@ class Membrane:
     h: float = 250e-6           # membrane thickness, m
 
     def __post_init__(self) -> None:
-        if self.law not in MEMBRANE_LAWS:
-            raise ParameterError(
-                f"membrane.law = {self.law!r} is not allowed: choose one of "
-                + ", ".join(repr(x) for x in MEMBRANE_LAWS) + ".")
+        if not isinstance(self.law, str):
+            raise ParameterError(f"membrane.law = {self.law!r} is not allowed: it is the "
+                                 "name of a law (gelswell.model.laws).")
+        from gelswell.model import laws
+        laws.get(self.law, "membrane")
         _positive("membrane.G_m", self.G_m)
         _positive("membrane.h", self.h)
 

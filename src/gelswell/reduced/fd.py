@@ -73,12 +73,12 @@ error about 1e-4 at N = 200 at every time; docs/verification-fd.md).  The surfac
 from __future__ import annotations
 
 import math
-import time as _time
 from pathlib import Path
 
 import numpy as np
 from scipy.linalg import solve_banded
 
+from gelswell.driver import Run
 from gelswell.errors import (
     ParameterError,
     SolverFailure,  # noqa: F401  (re-exported)
@@ -86,10 +86,10 @@ from gelswell.errors import (
 from gelswell.geometry.radial import shape_of
 from gelswell.model import constitutive as cl
 from gelswell.model import equilibrium
-from gelswell.model.parameters import STEPPINGS, Parameters
+from gelswell.model.parameters import STEPPINGS, Parameters, from_dict
 from gelswell.reduced.fd_shapes import RADIAL_BANDS, fv_shape, radial_faces
-from gelswell.results import PROFILE_FIELDS, RunRecorder, SwellingResult
-from gelswell.stepping import StepRejected, march, march_adaptive, output_times, time_grid_c
+from gelswell.results import PROFILE_FIELDS, SwellingResult
+from gelswell.stepping import Schedule, StepRejected, output_times, time_grid_c
 from gelswell.stepping import growth_rate as _growth_rate
 
 #: Bandwidths of the sphere's and the cylinder's Jacobian (lower, upper); the slab's are
@@ -305,18 +305,20 @@ def newton(prob: ReducedProblem, x, J_old, F_old, dt, theta, *, atol, xtol, max_
 
 
 # ----------------------------------------------------------------- solve ----
-class FdRun:
-    """One run of the reduced solver: the problem, its state and the step callbacks of
-    :func:`gelswell.stepping.march`."""
+class FdStepper:
+    """The reduced problem of one run and its state: the :class:`gelswell.driver.Solver` of
+    the FD solver."""
 
-    def __init__(self, params: Parameters, seconds_per_tau: float, out_dir, opts: dict):
-        self.params, self.num = params, params.numerics
-        self.seconds_per_tau, self.out_dir, self.opts = seconds_per_tau, out_dir, opts
-        self.wall0 = _time.perf_counter()
+    name = "fd"
+
+    def __init__(self, params: Parameters, opts: dict, seconds_per_tau: float):
+        self.params, self.num, self.opts = params, params.numerics, opts
+        self.seconds_per_tau = seconds_per_tau
         self.prob = ReducedProblem(params, opts["n_points"], opts["grading"])
+        self.coord = self.prob.rho
         self.J0 = params.material.J0
         eq = equilibrium.solve(params)
-        self.run = RunRecorder(params, "fd", seconds_per_tau, eq.stretch, self.prob.shape)
+        self.equilibrium_stretch = eq.stretch
         self.J_size = eq.J           # the size of the J-like unknowns over the run
         self.x = self.prob.initial_state()
         self.F = self.prob.fluxes(self.x)   # zero: uniform stress-free state
@@ -324,21 +326,47 @@ class FdRun:
         self.flux_integral = 0.0
         self._weights = None                # volume of each unknown (error_norm)
         self.rejections: list = []          # (tau, dt, reason) of the first 20 failed attempts
-        self.stats = {"steps": 0, "newton_iterations": 0, "cutbacks": 0, "rejected": 0,
-                      "n_points": self.prob.N, "grading": opts["grading"],
-                      "theta": opts["theta"], "n_startup": opts["n_startup"],
-                      "growth_rate": opts["growth_rate"]}
+        self.newton_iterations = 0
 
-    def record(self, tau):
+    def observe(self, tau) -> dict:
         lam, Js, uptake = self.prob.bath(self.x)     # uptake: volume ratio - J0
-        self.run.record(tau, lam, Js, uptake, self.flux_integral)
+        return dict(stretch=lam, J_surface=Js, uptake=uptake, flux_integral=self.flux_integral)
 
-    def snapshot(self, tau):
-        self.run.snapshot(tau, self.prob.profiles(self.x))
+    def profiles(self) -> dict:
+        return self.prob.profiles(self.x)
 
-    def result(self, complete: bool, message: str = "") -> SwellingResult:
-        return self.run.result(self.prob.rho, complete, message, dict(
-            self.stats, wall_s=_time.perf_counter() - self.wall0, rejections=self.rejections))
+    def stats(self) -> dict:
+        o = self.opts
+        return {"newton_iterations": self.newton_iterations, "n_points": self.prob.N,
+                "grading": o["grading"], "theta": o["theta"], "n_startup": o["n_startup"],
+                "growth_rate": o["growth_rate"], "rejections": self.rejections}
+
+    def annotate(self, res) -> None:
+        pass
+
+    def state(self) -> tuple[dict, dict]:
+        values = {"flux_integral": self.flux_integral, "dt_prev": self.dt_prev,
+                  "newton_iterations": self.newton_iterations, "rejections": self.rejections}
+        arrays = {"x": self.x, "F": self.F}
+        if self.x_prev is not None:
+            arrays["x_prev"] = self.x_prev
+        return values, arrays
+
+    def restore(self, values: dict, arrays: dict) -> None:
+        if arrays["x"].shape != self.x.shape:
+            raise ParameterError("the checkpoint does not fit this grid (another n_points?).")
+        self.x, self.F = arrays["x"].copy(), arrays["F"].copy()
+        self.x_prev = arrays["x_prev"].copy() if "x_prev" in arrays else None
+        self.dt_prev = values["dt_prev"]
+        self.flux_integral = values["flux_integral"]
+        self.newton_iterations = values["newton_iterations"]
+        self.rejections = [tuple(r) for r in values["rejections"]]
+
+    def translate(self, exc: Exception) -> Exception | None:
+        return None
+
+    def close(self, completed: bool) -> list[str]:
+        return []
 
     def _newton(self, dt, th, guess=None):
         prob, x, o = self.prob, self.x, self.opts
@@ -356,12 +384,7 @@ class FdRun:
                 if i == len(guesses) - 1:     # the last guess is the old state itself
                     raise
 
-    def attempt(self, k, tau, dt, th):
-        """One step of the geometric grid (solve and commit)."""
-        self.solve_step(tau, dt, th, None)
-        self.commit(tau, dt, th)
-
-    def solve_step(self, tau, dt, th, guess):
+    def solve_step(self, tau, dt, th, guess, may_merge=False):
         """Solve the step from ``tau`` into the trial state (stepping.march_adaptive)."""
         try:
             self._trial, its = self._newton(dt, th, guess)
@@ -369,7 +392,7 @@ class FdRun:
             if len(self.rejections) < 20:
                 self.rejections.append((tau, dt, str(exc)))
             raise StepRejected(str(exc)) from None
-        self.stats["newton_iterations"] += its
+        self.newton_iterations += its
 
     def trial(self):
         return self._trial.copy()
@@ -403,17 +426,14 @@ class FdRun:
         self.x_prev, self.dt_prev = (self.x, dt) if tau > 0 else (None, None)
         self.x, self.F = x_new, F_new
 
-    def accept(self, tau):
-        self.record(tau)
-
-    def give_up(self, tau, dt, reason):
-        where = f" in {self.out_dir}/" if self.out_dir is not None else ""
+    def give_up(self, tau, dt, reason, where):
+        hours = tau * self.seconds_per_tau / 3600
         return (f"the fd solver stopped at tau = {tau:.6g} "
-                f"(t = {tau * self.seconds_per_tau / 3600:.6g} h): Newton did not "
+                f"(t = {hours:.6g} h): Newton did not "
                 f"converge after {self.num.max_cutbacks} step halvings (last step "
                 f"{dt:.3g}: {reason}); the result up to that time is kept{where}. Try a "
                 "smaller numerics.first_step, "
-                + ("a smaller numerics.time_tol" if self.num.stepping == "adaptive"
+                + ("a smaller numerics.time_tol" if self.opts["stepping"] == "adaptive"
                    else "more numerics.n_steps") + " or more n_points.")
 
 
@@ -450,7 +470,8 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
           growth_rate: float | None = None, n_startup: int | None = None,
           profile_tau: np.ndarray | None = None, newton_atol: float = 1e-10,
           newton_xtol: float = 1e-12, newton_max_it: int | None = None,
-          predictor: bool = True, stepping: str | None = None) -> SwellingResult:
+          predictor: bool = True, stepping: str | None = None,
+          ringing_check: bool = False) -> SwellingResult:
     """Run the reduced J-form solver from tau = 0 to ``tau_end`` (tau = D0 t / a^2).
 
     Options (keyword, default from ``params.numerics`` where one exists): ``n_points`` cells
@@ -461,6 +482,7 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     tolerances ``newton_atol`` (scaled residual, 1e-10), ``newton_xtol`` (estimated error
     in log(J - 1) left after the last update, 1e-12) and ``newton_max_it``
     (``numerics.snes_max_it``), ``predictor`` (extrapolated initial guess, True),
+    ``ringing_check`` (:class:`gelswell.driver.Run`, False),
     ``stepping`` (``numerics.stepping``, but ``"geometric"`` when ``n_steps`` or
     ``growth_rate`` is given).
 
@@ -480,47 +502,40 @@ def solve(params: Parameters, tau_end: float, *, seconds_per_tau: float,
     if stepping not in STEPPINGS:
         raise ParameterError(f"stepping = {stepping!r} is not allowed: choose 'adaptive' or "
                              "'geometric'.")
-    adaptive = stepping == "adaptive"
-    grid = (np.array([0.0, o["first_step"], tau_end]) if adaptive
-            else time_grid_c(tau_end, o["n_steps"], o["growth_rate"]))
-    root = comm is None or comm.rank == 0
-    run = FdRun(params, seconds_per_tau, out_dir, o)
+    o["stepping"] = stepping
+    return _run(params, tau_end, seconds_per_tau, out_dir, comm, o, profile_tau,
+                progress, ringing_check).execute()
+
+
+def _run(params, tau_end, seconds_per_tau, out_dir, comm, o: dict, profile_tau,
+         progress: bool, ringing_check: bool = False) -> Run:
+    num = params.numerics
+    adaptive = o["stepping"] == "adaptive"
+    grid = None if adaptive else time_grid_c(tau_end, o["n_steps"], o["growth_rate"])
     if profile_tau is None:
-        profile_tau = output_times(grid, num.n_profiles)
-    profile_tau = np.sort(np.asarray(profile_tau, dtype=float))
-    run.record(0.0)
-    bar = None
-    if progress and root:
-        from tqdm import tqdm
-        bar = tqdm(total=None if adaptive else len(grid) - 1, desc=f"fd {params.name}",
-                   unit="step", leave=False)
-    try:
-        if adaptive:
-            march_adaptive(tau_end, first_step=o["first_step"], tol=num.time_tol,
-                           theta=o["theta"], n_startup=o["n_startup"],
-                           max_cutbacks=num.max_cutbacks, stepper=run, accept=run.accept,
-                           give_up=run.give_up, stats=run.stats, outputs=profile_tau,
-                           snapshot=run.snapshot, bar=bar,
-                           max_step_ratio=num.max_step_ratio)
-        else:
-            march(grid, theta=o["theta"], n_startup=o["n_startup"],
-                  max_cutbacks=num.max_cutbacks, attempt=run.attempt,
-                  accept=run.accept, outputs=profile_tau, snapshot=run.snapshot,
-                  give_up=run.give_up, stats=run.stats, bar=bar)
-    except (SolverFailure, KeyboardInterrupt) as exc:
-        res = run.result(False, str(exc) or "interrupted")
-        if root and out_dir is not None:
-            res.save(out_dir)
-        if isinstance(exc, SolverFailure):
-            exc.result = res
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-    res = run.result(True)
-    if root and out_dir is not None:
-        res.save(out_dir)
-    return res
+        span = np.array([0.0, o["first_step"], tau_end]) if grid is None else grid
+        profile_tau = output_times(span, num.n_profiles)
+    schedule = Schedule(float(tau_end), np.sort(np.asarray(profile_tau, dtype=float)),
+                        o["theta"], o["n_startup"], num.max_cutbacks, grid=grid,
+                        first_step=o["first_step"], tol=num.time_tol,
+                        max_step_ratio=num.max_step_ratio)
+    stepper = FdStepper(params, o, seconds_per_tau)
+    return Run(stepper, schedule, params, seconds_per_tau=seconds_per_tau,
+               equilibrium_stretch=stepper.equilibrium_stretch, shape=stepper.prob.shape,
+               out_dir=out_dir, comm=comm, progress=progress, meta={"options": o},
+               ringing_check=ringing_check)
 
 
-__all__ = ["solve", "ReducedProblem", "SolverFailure", "radial_faces", "newton", "BANDS"]
+def resume(out_dir, data: dict, *, progress: bool = False, comm=None):
+    """Continue the interrupted serial fd run whose checkpoint ``data``
+    (:func:`gelswell.results.checkpoint.load`) is in ``out_dir`` to its end time; the same
+    result as the uninterrupted run."""
+    meta = data["meta"]
+    run = _run(from_dict(meta["parameters"]), meta["tau_end"], meta["seconds_per_tau"],
+               out_dir, comm, meta["options"], data["profile_tau"], progress,
+               ringing_check=True)
+    return run.execute(start=run.restore(data))
+
+
+__all__ = ["solve", "resume", "FdStepper", "ReducedProblem", "SolverFailure", "radial_faces",
+           "newton", "BANDS"]

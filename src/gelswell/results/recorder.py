@@ -55,6 +55,33 @@ class RunRecorder:
         self.prof_tau.append(tau)
         self.prof_data.append(profiles)
 
+    def values(self, name: str) -> list:
+        """The recorded values of the series ``name`` (``tau``, ``stretch``, ...)."""
+        return self.hist[name]
+
+    def last_output_tau(self) -> float:
+        """The time of the last stored profiles (0 if none)."""
+        return self.prof_tau[-1] if self.prof_tau else 0.0
+
+    def arrays(self) -> dict:
+        """The recorded history and profiles as arrays (a checkpoint's part):
+        ``hist_NAME``, ``prof_tau`` and ``prof_NAME``."""
+        out = {f"hist_{k}": np.array(v, dtype=float) for k, v in self.hist.items()}
+        out["prof_tau"] = np.array(self.prof_tau)
+        for name in (self.prof_data[0] if self.prof_data else {}):
+            out[f"prof_{name}"] = np.array([d[name] for d in self.prof_data])
+        return out
+
+    def restore(self, data: dict) -> None:
+        """Put the :meth:`arrays` in ``data`` back."""
+        for key in data:
+            if key.startswith("hist_"):
+                self.hist[key[len("hist_"):]] = [float(x) for x in data[key]]
+        self.prof_tau = [float(x) for x in data["prof_tau"]]
+        names = [k[len("prof_"):] for k in data if k.startswith("prof_") and k != "prof_tau"]
+        self.prof_data = [{n: data[f"prof_{n}"][i] for n in names}
+                          for i in range(len(self.prof_tau))]
+
     def result(self, coord, complete: bool, message: str, stats: dict) -> SwellingResult:
         h = self.hist
         tau = np.array(h["tau"])

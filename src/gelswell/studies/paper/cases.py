@@ -60,8 +60,6 @@ def run_cases(out: str | Path | None = None, *, quick: bool = False, hours: floa
         t0 = time.perf_counter()
         res = simulate(case_parameters(name, quick, stepping), solver="fem", hours=hours,
                        out_dir=None if out is None else Path(out) / name, progress=progress)
-        if out is not None and is_root():
-            res.save(Path(out) / name)
         results[name] = res
         if progress and is_root():
             print(f"[{i}/{len(cases)}] {name}: final stretch {res.final_stretch:.5f} at "

@@ -1,0 +1,222 @@
+"""Laws as objects, chosen by name in the parameters (``material.permeability``), with a
+registry a user adds their own to from Python.
+
+A permeability law is :class:`Permeability`: ``law(J, c)`` is ``D(J)/D0``, the
+deformation-dependent factor of the Darcy mobility ``M = D0 (D(J)/D0) (J - 1) C^-1``
+(docs/model.md section 4), for ``J`` a NumPy value (real or complex: the FD solver's
+Jacobian is a complex step), or a UFL expression (the FEM's residual; its Jacobian is UFL's
+derivative of it), and ``c`` the :class:`gelswell.model.constitutive.Coefficients` (the
+material's ``beta`` and ``delta`` among them).  Write it with arithmetic, powers and the
+functions of :func:`gelswell.model.constitutive.ops` (``ops(J).exp``, ``ops(J).ln``), and
+every solver and shape uses it.
+
+    from gelswell.model import laws
+
+    class Exponential(laws.Permeability):
+        name = "exponential"
+        def __call__(self, J, c):
+            return (J - 1 + c.delta) / J * laws.ops(J).exp(0.05 * (J - 1))
+
+    laws.register(Exponential())
+    params = gelswell.preset("free").with_values({"material.permeability": "exponential"})
+
+A name ``module:attribute`` is imported on first use (a law object, or a class made with no
+arguments), so that processes the law was not registered in (sweeps' worker processes, the
+command line: ``--set material.permeability=mylaws:exponential``) find it too.
+``demos/own_permeability.py`` runs one with both solvers.
+"""
+from __future__ import annotations
+
+import importlib
+
+from gelswell.errors import ParameterError
+from gelswell.model.backend import ops  # noqa: F401  (for the users' laws)
+
+
+class Permeability:
+    """``D(J)/D0``; subclasses set ``name`` and define :meth:`__call__`."""
+
+    name = ""
+
+    def __call__(self, J, c):
+        raise NotImplementedError
+
+    def unshifted(self, J, c):
+        """The value the paper time scale's ``D(J_inf)`` uses (the law itself unless a law
+        says otherwise)."""
+        return self(J, c)
+
+    def __repr__(self) -> str:
+        return f"<permeability law {self.name!r}>"
+
+
+class PaperPermeability(Permeability):
+    """``D(J)/D0 = (J - 1 + delta) J^(beta - 1)``: eq. 15 of the paper with the start-up
+    shift ``delta`` of its section 2.8; :meth:`unshifted` is eq. 15 as the paper quotes it,
+    ``(J - 1)/J J^beta``."""
+
+    name = "paper"
+
+    def __call__(self, J, c):
+        return (J - 1 + c.delta) * J ** (c.beta - 1)
+
+    def unshifted(self, J, c):
+        return (J - 1) / J * J ** c.beta
+
+
+class MembraneLaw:
+    """A membrane law (docs/model.md section 5): the surface energy per reference area of the
+    bath surface, ``(h/a) w(l1, l2)`` in (kT/Omega) a, of its in-plane stretches, with
+    ``k = g_m h/a`` (g_m = G_m Omega / kT) from the Coefficients.  Every method works on
+    floats, NumPy arrays and UFL expressions.  Subclasses set ``name`` and define
+    :meth:`energy`, :meth:`energy_dl1` (the law is symmetric: swap the arguments for d/dl2)
+    and :meth:`energy_invariants`; the sphere's pressure and its derivative follow from
+    :meth:`energy_dl1` unless a law gives them in closed form."""
+
+    name = ""
+
+    def energy(self, l1, l2, k):
+        raise NotImplementedError
+
+    def energy_dl1(self, l1, l2, k):
+        raise NotImplementedError
+
+    def energy_invariants(self, I1, Js, k):
+        """:meth:`energy` of the surface invariants I1 = l1^2 + l2^2, Js = l1 l2."""
+        raise NotImplementedError
+
+    def pressure(self, lam, k):
+        """True pressure on a sphere of stretch ``lam``: the variation of the energy at
+        l1 = l2 = lam, 2 w_1(lam, lam), over the area stretch lam^2."""
+        return 2 * self.energy_dl1(lam, lam, k) / lam**2
+
+    def pressure_dlam(self, lam, k):
+        """d :meth:`pressure` / d lam (complex step; NumPy values)."""
+        import numpy as np
+        h = 1e-30
+        return np.imag(self.pressure(lam + 1j * h, k)) / h
+
+    def __repr__(self) -> str:
+        return f"<membrane law {self.name!r}>"
+
+
+class NoMembrane(MembraneLaw):
+    """Free swelling: no membrane."""
+
+    name = "none"
+
+    def energy(self, l1, l2, k):
+        return 0.0 * l1
+
+    def energy_dl1(self, l1, l2, k):
+        return 0.0 * l1
+
+    def energy_invariants(self, I1, Js, k):
+        return 0.0 * Js
+
+    def pressure(self, lam, k):
+        return 0.0 * lam
+
+    def pressure_dlam(self, lam, k):
+        return 0.0 * lam
+
+
+class PaperMembrane(MembraneLaw):
+    """w = 2 G_m (l^5/5 + 1/l), l = sqrt(l1 l2); on a sphere its pressure is eq. 21 of the
+    paper, P_m = 2 G_m (h/a) (lambda^2 - lambda^-4)."""
+
+    name = "paper"
+
+    def energy(self, l1, l2, k):
+        L = (l1 * l2) ** 0.5
+        return 2 * k * (L**5 / 5 + 1 / L)
+
+    def energy_dl1(self, l1, l2, k):
+        L = (l1 * l2) ** 0.5
+        return k * (L**5 - 1 / L) / l1
+
+    def energy_invariants(self, I1, Js, k):
+        return 2 * k * (Js**2.5 / 5 + Js**-0.5)
+
+    def pressure(self, lam, k):
+        return 2 * k * (lam**2 - lam**-4)
+
+    def pressure_dlam(self, lam, k):
+        return 2 * k * (2 * lam + 4 * lam**-5)
+
+
+class ThinShell(MembraneLaw):
+    """The incompressible neo-Hookean membrane w = G_m/2 (l1^2 + l2^2 + (l1 l2)^-2 - 3); on a
+    sphere P_m = 2 G_m (h/a) (lambda^-1 - lambda^-7)."""
+
+    name = "thin-shell"
+
+    def energy(self, l1, l2, k):
+        return k / 2 * (l1**2 + l2**2 + (l1 * l2) ** -2 - 3)
+
+    def energy_dl1(self, l1, l2, k):
+        return k * (l1 - l1**-3 * l2**-2)
+
+    def energy_invariants(self, I1, Js, k):
+        return k / 2 * (I1 + Js**-2 - 3)
+
+    def pressure(self, lam, k):
+        return 2 * k * (lam**-1 - lam**-7)
+
+    def pressure_dlam(self, lam, k):
+        return 2 * k * (-lam**-2 + 7 * lam**-8)
+
+
+_REGISTRY: dict[str, dict[str, object]] = {
+    "permeability": {"paper": PaperPermeability()},
+    "membrane": {law.name: law for law in (NoMembrane(), PaperMembrane(), ThinShell())},
+}
+_BASES = {"permeability": Permeability, "membrane": MembraneLaw}
+#: the parameter each kind of law is chosen by
+_KEYS = {"permeability": "material.permeability", "membrane": "membrane.law"}
+
+
+def register(law, kind: str = "permeability") -> None:
+    """Make ``law`` (an instance of :class:`Permeability`, or of :class:`MembraneLaw` with
+    ``kind="membrane"``) choosable by its ``name``.  A name
+    taken by another law is refused (the FEM keeps the forms a law was compiled into)."""
+    base = _BASES[kind]
+    if not isinstance(law, base) or not isinstance(law.name, str) or not law.name:
+        raise ParameterError(f"a {kind} law is an instance of gelswell.model.laws."
+                             f"{base.__name__} with a name.")
+    known = _REGISTRY[kind].get(law.name)
+    if known is not None and known is not law:
+        raise ParameterError(f"the {kind} law name {law.name!r} is taken: choose another "
+                             "name.")
+    _REGISTRY[kind][law.name] = law
+
+
+def names(kind: str = "permeability") -> tuple[str, ...]:
+    return tuple(_REGISTRY[kind])
+
+
+def get(name: str, kind: str = "permeability"):
+    """The law of ``name``: a registered one, or ``module:attribute`` imported."""
+    table = _REGISTRY[kind]
+    if name in table:
+        return table[name]
+    if ":" in name:
+        module, _, attr = name.partition(":")
+        try:
+            obj = getattr(importlib.import_module(module), attr)
+        except (ImportError, AttributeError) as exc:
+            raise ParameterError(f"{_KEYS[kind]} = {name!r} cannot be imported ({exc}).") \
+                from None
+        law = obj() if isinstance(obj, type) else obj
+        if not isinstance(law, _BASES[kind]):
+            raise ParameterError(f"{_KEYS[kind]} = {name!r} is no {kind} law (an instance "
+                                 f"of gelswell.model.laws.{_BASES[kind].__name__}).")
+        table[name] = law
+        return law
+    raise ParameterError(f"{_KEYS[kind]} = {name!r} is not allowed: choose one of "
+                         + ", ".join(repr(k) for k in table) + ", a law registered with "
+                         "gelswell.model.laws.register, or module:attribute.")
+
+
+__all__ = ["Permeability", "PaperPermeability", "MembraneLaw", "NoMembrane", "PaperMembrane",
+           "ThinShell", "register", "names", "get", "ops"]
