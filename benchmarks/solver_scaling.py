@@ -39,6 +39,9 @@ SOLVERS = {
     "direct-blr": ({"numerics.linear_solver": "direct"},
                    {"mat_mumps_icntl_35": "2", "mat_mumps_cntl_7": "1e-6"}),
     "direct-metis": ({"numerics.linear_solver": "direct"}, {"mat_mumps_icntl_7": "5"}),
+    "direct-metis-blr": ({"numerics.linear_solver": "direct"},
+                         {"mat_mumps_icntl_7": "5", "mat_mumps_icntl_35": "2",
+                          "mat_mumps_cntl_7": "1e-6"}),
     "direct-lag10": ({"numerics.linear_solver": "direct"}, {"snes_lag_preconditioner": "10"}),
 }
 

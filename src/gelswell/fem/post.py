@@ -104,6 +104,10 @@ class Post:
         self.stress = EquilibriumStress(prob, comm, params.numerics.quadrature_degree)
         self._profiles_setup(prob, geom.profile_fields(u, mu, c, self.unit))
 
+    def set_coefficients(self, c) -> None:
+        """The numbers of another parameter set of the same forms (fem/reuse.py)."""
+        self.c_num = c
+
     def _profiles_setup(self, prob, exprs: dict) -> None:
         """Profiles interpolated into P1, gathered on rank 0 in coordinate order."""
         self.V1 = compat.scalar_space(prob.W.mesh, 1)

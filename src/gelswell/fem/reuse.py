@@ -54,7 +54,7 @@ def get(params: Parameters, comm) -> Built | None:
     c = cl.Coefficients.from_parameters(params)
     for name in CONSTANTS:
         getattr(built.prob.c, name).value = getattr(c, name)
-    built.post.c_num = c
+    built.post.set_coefficients(c)
     return built
 
 

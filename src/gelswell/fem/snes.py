@@ -7,6 +7,9 @@ from UFL.  Options live under the prefix ``gelswell_``, so ``-gelswell_snes_moni
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
+from dataclasses import dataclass
+
 import numpy as np
 import ufl
 from mpi4py import MPI
@@ -88,6 +91,20 @@ class DomainGuard:
         # adaptive loop's predictor gives up at once and restarts from the last state
         self.strict = False
         self.refused = False
+
+    @contextmanager
+    def attempt(self, strict: bool):
+        """A Newton solve with the guard ``strict`` (or not), unset afterwards."""
+        self.strict, self.refused = strict, False
+        try:
+            yield self
+        finally:
+            self.strict = self.refused = False
+
+    def usable(self, x) -> bool:
+        """Whether the state ``x`` (an array of the mixed space) stays above the floor."""
+        self.trial.x.array[:] = x
+        return self.min_J() > self.J_floor
 
     def min_J(self) -> float:
         vals = compat.eval_expression(self.expr, self.msh, self.cells)
@@ -313,8 +330,20 @@ def snes_parts(prob, bcs, comm, numerics):
     return problem, b, A, guard
 
 
-def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=None):
-    """(snes, callbacks, guard) for the mixed problem ``prob`` with its Dirichlet ``bcs``
+@dataclass
+class Snes:
+    """What :func:`create_snes` makes: the SNES, its domain guard, the function that takes
+    the run's options out of PETSc's database again, and the linear solver chosen
+    (``direct``, ``iterative`` or ``options``: the user's own)."""
+
+    snes: PETSc.SNES
+    guard: DomainGuard
+    restore_options: object
+    linear_solver: str
+
+
+def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=None) -> Snes:
+    """The :class:`Snes` of the mixed problem ``prob`` with its Dirichlet ``bcs``
     (``parts``: those of :func:`snes_parts`, made here if not given)."""
     problem, b, A, guard = parts or snes_parts(prob, bcs, comm, numerics)
     guard.halvings = 0
@@ -331,9 +360,8 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
     # stol = 0: a step shortened by the domain guard must not count as convergence
     snes.setTolerances(rtol=numerics.snes_rtol, atol=numerics.snes_atol, stol=0.0,
                        max_it=numerics.snes_max_it)
-    # the run's own options leave the database when the run ends (callbacks.restore_options;
+    # the run's own options leave the database when the run ends (Snes.restore_options;
     # the mat_ options are read only at the first factorisation)
-    problem.restore_options = restore
     try:
         snes.setFromOptions()
     except (PETSc.Error, ImportError, AttributeError) as exc:
@@ -377,8 +405,7 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
         pc.setFieldSplitIS(("u", compat.field_index_set(prob.W, [0], comm)),
                            ("mu_p" if n > 2 else "mu",
                             compat.field_index_set(prob.W, range(1, n), comm)))
-    problem.linear_solver = solver   # direct, iterative or options (stats)
-    return snes, problem, guard
+    return Snes(snes, guard, restore, solver)
 
 
 def snes_solve(snes, x, w, bcs, comm, counts: dict | None = None):

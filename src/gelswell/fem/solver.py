@@ -126,9 +126,9 @@ class FemStepper:
         self.coord = self.post.coord
         # the jump to 0 is made by continuation (or the ramp of numerics.bath_ramp)
         self.mu0 = self.mu_start = initial_state(self.prob, params)
-        self.snes, self.callbacks, self.guard = create_snes(self.prob, self.prob.bcs, comm,
-                                                            self.num, petsc_options,
-                                                            parts=built.parts)
+        self.solver = create_snes(self.prob, self.prob.bcs, comm, self.num, petsc_options,
+                                  parts=built.parts)
+        self.snes, self.guard = self.solver.snes, self.solver.guard
         self.x = compat.petsc_vec(self.prob.w)
         self.on_mesh = self.prob.geom.on_mesh
         eq = equilibrium.solve(params)
@@ -148,7 +148,7 @@ class FemStepper:
         self._target = 0.0
         self.counters = {"newton_iterations": 0}
         if self.on_mesh:
-            self.counters["linear_solver"] = self.callbacks.linear_solver
+            self.counters["linear_solver"] = self.solver.linear_solver
 
     def open_fields(self, path: str) -> FemFields:
         return FemFields(self.comm, self.prob.msh, self.post.funcs, path)
@@ -229,14 +229,10 @@ class FemStepper:
         prob = self.prob
         prob.w.x.array[:] = x0
         # from the predictor: give up early, the last state is the fallback
-        self.guard.strict = self.newton_test is not None and from_guess
-        self.guard.refused = False
-        try:
+        with self.guard.attempt(strict=self.newton_test is not None and from_guess):
             ok, reason, its = continuation_solve(self.snes, self.x, prob.w, prob.bcs, prob.mu_b,
                                                  self.mu_start, self.comm, max_levels=levels,
                                                  target=target, counts=self.counters)
-        finally:
-            self.guard.strict = self.guard.refused = False
         key = "newton_iterations" if ok else "newton_iterations_failed"
         self.counters[key] = self.counters.get(key, 0) + its
         return ok, reason
@@ -244,8 +240,7 @@ class FemStepper:
     def _usable(self, guess) -> bool:
         """The predictor as Newton's initial iterate: only where J stays above the guard's
         floor (an extrapolation may leave the physical states)."""
-        self.guard.trial.x.array[:] = guess
-        return self.guard.min_J() > self.guard.J_floor
+        return self.guard.usable(guess)
 
     def commit(self, tau, dt, th) -> None:
         """The solved step becomes the current state (flux integrals, w_n)."""
@@ -346,7 +341,7 @@ class FemStepper:
                                                                for k in left)
                                 + " were not used by the solver (check the spelling).")
         finally:
-            self.callbacks.restore_options()
+            self.solver.restore_options()
         return warnings
 
 
