@@ -19,7 +19,9 @@ and 11):
 * the profiles along the coordinate, named by the principal directions (sphere r, t;
   cylinder r, t, z; slab z, x).
 
-Directions a shape does not resolve keep their prepared stretch ``l0 = J0^(1/3)``.  The UFL
+Directions a shape does not resolve keep their prepared stretch ``l0 = J0^(1/3)``.  The
+formulas are the shape's description (:mod:`gelswell.model.shapes`, written once for UFL and
+NumPy); :class:`RadialShape` evaluates them with l1 = 1 + u', l2 = 1 + u/rho.  The UFL
 expressions need the mesh's spatial coordinate, given to :meth:`RadialShape.bind`; the
 numeric observables need nothing.
 """
@@ -29,36 +31,34 @@ import ufl
 
 from gelswell.geometry.meshed import MESH_SHAPES
 from gelswell.model import constitutive as cl
-from gelswell.model import equilibrium, membrane
+from gelswell.model.shapes import CREASE_SWELLING_RATIO, SHAPES, Shape1D, shape
 
 
 class RadialShape:
-    """What the three 1-D shapes share; subclasses set the class attributes and
-    :meth:`hoop`."""
+    """A 1-D shape of :mod:`gelswell.model.shapes` (its description ``desc``) on the mesh of
+    [0, 1]: the UFL kinematics, measure, variations and observables every 1-D run uses.  The
+    formulas are the description's, evaluated with l1 = 1 + u' and l2 = 1 + u/rho (or l0)."""
 
-    name = ""
-    coord_name = "rho"
-    #: boundary name -> reference coordinate of that end of [0, 1]
-    boundaries: dict = {}
-    #: the boundary where u = 0 (and no flux)
-    fixed = "symmetry"
-    #: names of the three principal directions (the first is the resolved one)
-    directions = ("r", "t", "t")
-    #: reference area / volume: bath inflow -> uptake per dry volume
-    surface_to_volume = 1.0
     on_mesh = False
 
-    def __init__(self, l0: float = 1.0, x=None):
-        self.l0 = l0
+    def __init__(self, desc: Shape1D, x=None):
+        self.desc = desc
+        self.l0 = desc.l0
         self.rho = x
+        self.name, self.coord_name = desc.name, desc.coord_name
+        self.boundaries, self.fixed = desc.boundaries, desc.fixed
+        self.directions = desc.directions
+        self.surface_to_volume = desc.surface_to_volume
 
     def bind(self, msh) -> "RadialShape":
         """The same shape with the UFL coordinate of ``msh`` (for the weak form)."""
-        return type(self)(self.l0, ufl.SpatialCoordinate(msh)[0])
+        return type(self)(self.desc, ufl.SpatialCoordinate(msh)[0])
 
     # ---- UFL: measure and kinematics ----
     def weight(self):
-        raise NotImplementedError
+        """The measure weight rho^(d - 1) (rho^2, rho, 1)."""
+        d = self.desc.dim
+        return self.rho**2 if d == 3 else self.rho if d == 2 else 1.0
 
     def radial_and_hoop(self, u, at_centre: bool = False):
         """(1 + u', 1 + u/rho) of a shape with an axis or a centre at rho = 0 (UFL).
@@ -72,9 +72,15 @@ class RadialShape:
         off = ufl.gt(self.rho, 1e-12)
         return lr, ufl.conditional(off, 1 + u / ufl.conditional(off, self.rho, 1.0), lr)
 
+    def _stretches(self, u, at_centre: bool = False):
+        """(l1, l2): the resolved and the hoop stretch (l0 for a shape without one)."""
+        if self.desc.has_hoop:
+            return self.radial_and_hoop(u, at_centre)
+        return 1 + u.dx(0), self.l0
+
     def principal(self, u, at_centre: bool = False):
         """The three principal stretches (UFL)."""
-        raise NotImplementedError
+        return self.desc.principal(*self._stretches(u, at_centre))
 
     def F(self, u):
         """Deformation gradient of the displacement ``u``."""
@@ -87,7 +93,9 @@ class RadialShape:
         return ufl.as_matrix([[a, 0, 0], [0, b, 0], [0, 0, c]])
 
     def principal_variation(self, v):
-        raise NotImplementedError
+        hoop = v / self.rho if self.desc.has_hoop else 0
+        f2, f3 = self.desc.follows
+        return v.dx(0), hoop if f2 else 0, hoop if f3 else 0
 
     def grad(self, q):
         """Reference gradient of a scalar field as a 3-vector (resolved component only)."""
@@ -100,14 +108,12 @@ class RadialShape:
 
     def J(self, u, at_centre: bool = False):
         """Swelling ratio det F (UFL)."""
-        a, b, d = self.principal(u, at_centre)
-        return a * b * d
+        return self.desc.J(*self._stretches(u, at_centre))
 
     def normal_mobility(self, u, c):
         """M_00 = (D/D0) (J - 1) / lambda_1^2 (the resolved component of the mobility)."""
-        a = self.principal(u)[0]
-        J = self.J(u)
-        return cl.permeability(J, c) * (J - 1) / a**2
+        l1, l2 = self._stretches(u)
+        return self.desc.mobility(l1, l2, self.desc.J(l1, l2), c)
 
     def inflow_rate(self, mobility, mu):
         """Inflow through the bath face per dry volume and unit tau (on ``ds(bath)``)."""
@@ -134,7 +140,10 @@ class RadialShape:
     def stress_rate(self, u, c):
         """-d sigma_1 / d rho, the rate of the normal true stress from radial equilibrium
         (UFL): the pore pressure cancels from sigma_1 - sigma_2 = n (l1^2 - l2^2)/J."""
-        return 0.0 * u
+        if not self.desc.has_hoop:
+            return 0.0 * u
+        l1, l2 = self._stretches(u)
+        return self.desc.rate(l1, l2, self.rho, c)
 
     def recovered_fields(self) -> tuple[str, ...]:
         """The profiles that come from the equilibrium stress, not from pointwise values."""
@@ -149,124 +158,21 @@ class RadialShape:
     def volume_ratio(self, stretch):
         """Gel volume over dry volume when the bath face has the outward stretch ``stretch``
         (exact: the volume follows the bath face)."""
-        return equilibrium.homogeneous_J(stretch, self.name, self.l0)
+        return self.desc.homogeneous_J(stretch)
 
     def membrane_traction(self, u, c):
         """Nominal Robin traction of the membrane on the bath face (per reference area)."""
-        return 0.0 * u
+        if not self.desc.has_hoop:
+            return 0.0 * u
+        return self.desc.membrane_traction(self.face_stretch(u), c)
 
     def surface_stress(self, stretch, c):
         """True normal stress on the bath face of outward stretch ``stretch`` (kT/Omega)."""
-        return -equilibrium.membrane_pressure(stretch, c, self.name, self.l0)
+        return -self.desc.membrane_pressure(stretch, c)
 
     def warnings(self, final_J: float) -> list[str]:
-        """What a user must know about the 1-D answer for this shape (none by default)."""
-        return []
-
-
-class Sphere(RadialShape):
-    """F = diag(1 + u', 1 + u/rho, 1 + u/rho), weight rho^2, symmetry at the centre."""
-
-    name = "sphere"
-    boundaries = {"bath": 1.0, "symmetry": 0.0}
-    directions = ("r", "t", "t")
-    surface_to_volume = 3.0   # area / volume of the unit sphere
-
-    def weight(self):
-        return self.rho**2
-
-    def principal(self, u, at_centre: bool = False):
-        lr, lt = self.radial_and_hoop(u, at_centre)
-        return lr, lt, lt
-
-    def principal_variation(self, v):
-        return v.dx(0), v / self.rho, v / self.rho
-
-    def J(self, u, at_centre: bool = False):
-        lr, lt, _ = self.principal(u, at_centre)
-        return lr * lt**2
-
-    def stress_rate(self, u, c):
-        """d sigma_r/dr + 2 (sigma_r - sigma_t)/r = 0 with dr = lambda_r drho, r = lambda_t rho:
-        -d sigma_r/drho = 2 n (lambda_r^2 - lambda_t^2) / (lambda_t^3 rho)."""
-        lr, lt, _ = self.principal(u)
-        return 2 * c.n * (lr**2 - lt**2) / (lt**3 * self.rho)
-
-    def normal_mobility(self, u, c):
-        lr, lt, _ = self.principal(u)
-        return cl.radial_mobility(lr, lt, c)
-
-    def membrane_traction(self, u, c):
-        """lambda^2 P_m(lambda): the variation of the surface energy at l1 = l2 = lambda
-        (docs/model.md section 5.2)."""
-        lam = self.face_stretch(u)
-        return lam**2 * membrane.pressure(lam, c)
-
-
-class Cylinder(RadialShape):
-    """A long cylinder in plane strain at its prepared axial stretch l0:
-    F = diag(1 + u', 1 + u/rho, l0), weight rho, symmetry on the axis."""
-
-    name = "cylinder"
-    boundaries = {"bath": 1.0, "symmetry": 0.0}
-    directions = ("r", "t", "z")
-    surface_to_volume = 2.0   # lateral area / volume of the unit cylinder
-
-    def weight(self):
-        return self.rho
-
-    def principal(self, u, at_centre: bool = False):
-        lr, lt = self.radial_and_hoop(u, at_centre)
-        return lr, lt, self.l0
-
-    def principal_variation(self, v):
-        return v.dx(0), v / self.rho, 0
-
-    def stress_rate(self, u, c):
-        """d sigma_r/dr + (sigma_r - sigma_t)/r = 0 with dr = lambda_r drho, r = lambda_t rho:
-        -d sigma_r/drho = n (lambda_r^2 - lambda_t^2) / (l0 lambda_t^2 rho)."""
-        lr, lt, _ = self.principal(u)
-        return c.n * (lr**2 - lt**2) / (self.l0 * lt**2 * self.rho)
-
-    def membrane_traction(self, u, c):
-        """d w / d l1 at (1 + u, l0): only the hoop stretch of the bath face follows u."""
-        return membrane.energy_dl1(self.face_stretch(u), self.l0, c)
-
-
-class Slab(RadialShape):
-    """A layer bonded at Z = 0 to a rigid, impermeable substrate, bath at Z = 1:
-    F = diag(1 + u', l0, l0), weight 1."""
-
-    name = "slab"
-    coord_name = "Z"
-    boundaries = {"bath": 1.0, "substrate": 0.0}
-    fixed = "substrate"
-    directions = ("z", "x", "x")
-    surface_to_volume = 1.0
-
-    def weight(self):
-        return 1.0
-
-    def principal(self, u, at_centre: bool = False):
-        return 1 + u.dx(0), self.l0, self.l0
-
-    def principal_variation(self, v):
-        return v.dx(0), 0, 0
-
-    def warnings(self, final_J: float) -> list[str]:
-        """A bonded layer swollen beyond about 2.5 (the literature's creasing thresholds of a
-        bonded layer lie between about 2.5 and 3.4, e.g. Kang and Huang 2010) creases in 2-D
-        and 3-D; the 1-D solution is the homogeneous branch."""
-        if final_J <= CREASE_SWELLING_RATIO:
-            return []
-        return [f"the bonded layer's equilibrium swelling ratio J = {final_J:.3g} exceeds the "
-                f"creasing threshold of a bonded layer (about {CREASE_SWELLING_RATIO:g}-3.4): "
-                "a real layer creases at its surface; this 1-D run gives the homogeneous "
-                "(uncreased) branch."]
-
-
-#: the lowest swelling ratio at which a bonded layer is reported to crease (docs/geometries.md)
-CREASE_SWELLING_RATIO = 2.5
+        """What a user must know about the 1-D answer for this shape."""
+        return self.desc.warnings(final_J)
 
 
 def creasing(on_mesh: bool, swelling: float) -> str | None:
@@ -281,11 +187,14 @@ def creasing(on_mesh: bool, swelling: float) -> str | None:
             "creases and the symmetric solution gelswell computes is unstable in 2-D and 3-D")
 
 
-SHAPES = {"sphere": Sphere, "cylinder": Cylinder, "slab": Slab}
-
-
 def shape_of(params):
-    """The shape of ``params.geometry.shape`` (a RadialShape, or a MeshShape of
-    :mod:`gelswell.geometry.meshed`), holding l0 = J0^(1/3)."""
-    cls = SHAPES.get(params.geometry.shape) or MESH_SHAPES[params.geometry.shape]
-    return cls(params.material.J0 ** (1.0 / 3.0))
+    """The shape of ``params.geometry.shape`` (a RadialShape of its description in
+    :data:`gelswell.model.shapes.SHAPES`, or a MeshShape of :mod:`gelswell.geometry.meshed`),
+    holding l0 = J0^(1/3)."""
+    l0 = params.material.J0 ** (1.0 / 3.0)
+    if params.geometry.shape in SHAPES:
+        return RadialShape(shape(params.geometry.shape, l0))
+    return MESH_SHAPES[params.geometry.shape](l0)
+
+
+__all__ = ["RadialShape", "shape_of", "creasing", "CREASE_SWELLING_RATIO"]

@@ -29,10 +29,11 @@ from scipy.optimize import brentq
 
 from ..errors import EquilibriumError
 from . import constitutive as cl
-from . import membrane
+from . import shapes
 from .parameters import Parameters
 
-SHAPES = ("sphere", "cylinder", "slab")
+#: the 1-D shapes (:data:`gelswell.model.shapes.SHAPES`)
+SHAPES = tuple(shapes.SHAPES)
 #: a root must solve its equation to this tolerance, relative to the size of its terms
 RESIDUAL_RTOL = 1e-9
 
@@ -67,42 +68,36 @@ def reference_shape(shape: str) -> str:
     return shape if shape in SHAPES else "sphere"
 
 
+def _desc(shape: str, l0: float):
+    if shape not in SHAPES:
+        raise ValueError(f"unknown shape {shape!r}")
+    return shapes.shape(shape, l0)
+
+
 def homogeneous_J(lam, shape: str = "sphere", l0: float = 1.0):
     """Swelling ratio of the homogeneous state whose bath face has the stretch ``lam``."""
-    if shape == "sphere":
-        return lam**3
-    if shape == "cylinder":
-        return l0 * lam**2
-    if shape == "slab":
-        return l0**2 * lam
-    raise ValueError(f"unknown shape {shape!r}")
+    return _desc(shape, l0).homogeneous_J(lam)
 
 
 def membrane_pressure(lam, c: cl.Coefficients, shape: str = "sphere", l0: float = 1.0):
     """True pressure of the membrane on the bath face of the homogeneous state."""
-    if shape == "sphere":
-        return membrane.pressure(lam, c)
-    if shape == "cylinder":
-        return membrane.cylinder_pressure(lam, l0, c)
-    return 0.0 * lam   # slab: a flat membrane carries no normal load
+    return _desc(shape, l0).membrane_pressure(lam, c)
 
 
 def residual(lam, c: cl.Coefficients, shape: str = "sphere", l0: float = 1.0):
     """mu at the bath face of the homogeneous state of stretch lam (in kT); zero at
     equilibrium."""
-    if shape == "sphere":
-        J = lam**3
-        return cl.mu_mix(J, c) + c.n * (lam**2 - 1) / lam**3 + membrane.pressure(lam, c)
-    J = homogeneous_J(lam, shape, l0)
-    return (cl.mu_mix(J, c) + c.n * (lam**2 - 1) / J
-            + membrane_pressure(lam, c, shape, l0))
+    d = _desc(shape, l0)
+    J = d.homogeneous_J(lam)
+    return cl.mu_mix(J, c) + c.n * (lam**2 - 1) / J + d.membrane_pressure(lam, c)
 
 
 def residual_dlam(lam, c: cl.Coefficients, shape: str = "sphere", l0: float = 1.0):
-    """d residual / d lam: exact for the sphere, by complex step otherwise."""
-    if shape == "sphere":
-        return (cl.dmu_mix_dJ(lam**3, c) * 3 * lam**2 + c.n * (-lam**-2 + 3 * lam**-4)
-                + membrane.pressure_dlam(lam, c))
+    """d residual / d lam: in closed form where the shape gives it (the sphere), by complex
+    step otherwise."""
+    exact = _desc(shape, l0).residual_dlam(lam, c)
+    if exact is not None:
+        return exact
     h = 1e-30
     return float(np.imag(residual(lam + 1j * h, c, shape, l0)) / h)
 
@@ -151,7 +146,7 @@ def _solve(params: Parameters) -> EquilibriumState:
     shape = reference_shape(params.geometry.shape)
     l0 = params.material.J0 ** (1.0 / 3.0)
     lam = equilibrium_stretch(c, shape=shape, l0=l0)
-    J = lam**3 if shape == "sphere" else float(homogeneous_J(lam, shape, l0))
+    J = float(homogeneous_J(lam, shape, l0))
     unit = params.material.stress_unit
     P_m = float(membrane_pressure(lam, c, shape, l0))
     mix = float(cl.mu_mix(J, c))
@@ -164,7 +159,7 @@ def _solve(params: Parameters) -> EquilibriumState:
             f"best stretch {lam!r} leaves a residual of {abs(res):.3g} kT, {rel:.2g} of the "
             f"size of its terms (allowed: {RESIDUAL_RTOL:g}); the network is too stiff "
             f"(material.N = {params.material.N:g}) for a measurable swelling.")
-    held = lam if shape == "sphere" else l0
+    held = lam if all(shapes.shape(shape, l0).follows) else l0   # the sphere holds none
     return EquilibriumState(
         stretch=lam,
         J=J,

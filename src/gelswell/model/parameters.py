@@ -17,12 +17,13 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..errors import ParameterError
+from . import shapes
 
 #: Boltzmann constant, J/K (exact, SI 2019).
 K_B = 1.380649e-23
 
 MEMBRANE_LAWS = ("none", "paper", "thin-shell")
-RADIAL_SHAPES = ("sphere", "cylinder", "slab")
+RADIAL_SHAPES = tuple(shapes.SHAPES)      # the 1-D shapes (gelswell.model.shapes)
 #: shapes of a gmsh mesh named by ``geometry.mesh`` (docs/meshes.md)
 MESH_SHAPES = ("axisymmetric", "solid")
 SHAPES = RADIAL_SHAPES + MESH_SHAPES

@@ -41,7 +41,6 @@ import numpy as np
 from gelswell.errors import ParameterError
 from gelswell.geometry.radial import RadialShape
 from gelswell.model import constitutive as cl
-from gelswell.model import equilibrium
 
 #: Bandwidths (lower, upper) of the Jacobian in the interleaved (J, L) ordering.
 RADIAL_BANDS = (3, 2)
@@ -80,17 +79,19 @@ class FVGrid:
 # -------------------------------------------------------------- strategies ----
 class FVShape:
     """The discrete kinematics, equilibrium rate, mobility, surface law and unknown layout of
-    one shape (see the module docstring).  Every method accepts arrays with leading axes
-    (complex too: the Jacobian is a complex step)."""
+    one shape (see the module docstring): its description's formulas
+    (:mod:`gelswell.model.shapes`) on the grid.  Every method accepts arrays with leading
+    axes (complex too: the Jacobian is a complex step)."""
 
-    dim = 0                     # the shape's dimension d (= surface-to-volume ratio)
     stride = 1                  # unknowns per cell
     bands = (1, 1)              # (lower, upper) bandwidths of the Jacobian
 
     def __init__(self, shape: RadialShape, c: cl.Coefficients, grid: FVGrid, J0: float):
-        if shape.surface_to_volume != self.dim:
-            raise ValueError(f"{shape.name}: surface-to-volume {shape.surface_to_volume} "
-                             f"is not the dimension {self.dim}")
+        self.desc = shape.desc
+        self.dim = self.desc.dim
+        if grid.dim != self.dim:
+            raise ValueError(f"{shape.name}: the grid's dimension {grid.dim} is not the "
+                             f"shape's {self.dim}")
         self.shape, self.c, self.n, self.grid, self.J0 = shape, c, c.n, grid, J0
         self.l0 = shape.l0
         N = grid.N
@@ -120,30 +121,32 @@ class FVShape:
 
     def rate(self, l1, l2, rho):
         """-d sigma_1 / d rho from equilibrium (true stresses)."""
-        raise NotImplementedError
+        return self.desc.rate(l1, l2, rho, self.c)
 
     def mobility(self, l1, l2, J):
         """m = (D/D0) (J - 1) / l1^2."""
-        return cl.permeability(J, self.c) * (J - 1) / l1**2
+        return self.desc.mobility(l1, l2, J, self.c)
 
     def surface_pressure(self, l2_s):
         """True pressure of the membrane on the bath face."""
-        return equilibrium.membrane_pressure(l2_s, self.c, self.shape.name, self.l0)
+        return self.desc.membrane_pressure(l2_s, self.c)
 
     def closure(self, r, J, L, aux) -> None:
         """Write the closure rows of the residual ``r`` (none by default)."""
 
     def principal(self, l1, l2):
-        """The three principal stretches, in the order of ``shape.directions``."""
-        raise NotImplementedError
+        """The three principal stretches, in the order of ``shape.directions`` (arrays)."""
+        return tuple(x if np.ndim(x) else np.full_like(l1, x)
+                     for x in self.desc.principal(l1, l2))
 
     def bath(self, x) -> tuple[float, float, float]:
         """(outward stretch of the bath face, J_s, water uptake = volume ratio - J0)."""
         raise NotImplementedError
 
 
-class _Radial(FVShape):
-    """Sphere and cylinder: the closure V = L rho^d with L interleaved."""
+class RadialFV(FVShape):
+    """A shape with a hoop stretch (sphere, cylinder): the closure V = L rho^d with L, the
+    volume ratio of the part below a face, interleaved."""
 
     stride = 2
     bands = RADIAL_BANDS
@@ -152,31 +155,19 @@ class _Radial(FVShape):
         N = self.grid.N
         return x[..., 0:2 * N:2], x[..., 1:2 * N:2], x[..., 2 * N]
 
-    def hoop(self, L):
-        """lt from L = V / rho^d."""
-        raise NotImplementedError
-
-    def resolved(self, J, lt):
-        """l1 = lr from J and lt."""
-        raise NotImplementedError
-
-    def hoop_float(self, L: float) -> float:
-        """:meth:`hoop` of one number (the bath face's stretch in the history)."""
-        raise NotImplementedError
-
     def nodes(self, J, L, Js):
-        gr = self.grid
+        gr, d = self.grid, self.desc
         V = L * gr.rfd[1:]                                       # V at outer faces
         Vin = np.concatenate([np.zeros_like(V[..., :1]), V[..., :-1]], axis=-1)
-        lt_c = self.hoop((Vin + J * gr.dcd) / gr.rcd)             # closure at cell centres
-        lt_s = self.hoop(L[..., -1:])                             # closure at rho = 1
+        lt_c = d.hoop_of_volume((Vin + J * gr.dcd) / gr.rcd)     # closure at cell centres
+        lt_s = d.hoop_of_volume(L[..., -1:])                     # closure at rho = 1
         Jall = np.concatenate([J, Js[..., None]], axis=-1)
         lt = np.concatenate([lt_c, lt_s], axis=-1)
-        return self.resolved(Jall, lt), lt, (V, Vin)
+        return d.resolved(Jall, lt), lt, (V, Vin)
 
     def faces(self, J_f, L):
-        lt_f = self.hoop(L[..., :-1])                             # exact at faces
-        return self.resolved(J_f, lt_f), lt_f
+        lt_f = self.desc.hoop_of_volume(L[..., :-1])              # exact at faces
+        return self.desc.resolved(J_f, lt_f), lt_f
 
     def closure(self, r, J, L, aux) -> None:
         V, Vin = aux
@@ -184,55 +175,12 @@ class _Radial(FVShape):
 
     def bath(self, x):
         L_s = float(x[2 * self.grid.N - 1])
-        return self.hoop_float(L_s), float(x[2 * self.grid.N]), L_s - self.J0
-
-
-class SphereFV(_Radial):
-    dim = 3
-
-    def hoop(self, L):
-        return L ** (1.0 / 3.0)
-
-    def hoop_float(self, L: float) -> float:
-        return L ** (1.0 / 3.0)
-
-    def resolved(self, J, lt):
-        return J / lt**2
-
-    def rate(self, l1, l2, rho):
-        return 2 * self.n * (l1**2 - l2**2) / (l2**3 * rho)
-
-    def mobility(self, l1, l2, J):
-        return cl.radial_mobility(l1, l2, self.c)   # (D/D0)(J - 1) lt^4/J^2, J = lr lt^2
-
-    def principal(self, l1, l2):
-        return l1, l2, l2
-
-
-class CylinderFV(_Radial):
-    dim = 2
-
-    def hoop(self, L):
-        return (L / self.l0) ** 0.5
-
-    def hoop_float(self, L: float) -> float:
-        return (L / self.l0) ** 0.5
-
-    def resolved(self, J, lt):
-        return J / (self.l0 * lt)
-
-    def rate(self, l1, l2, rho):
-        return self.n * (l1**2 - l2**2) / (self.l0 * l2**2 * rho)
-
-    def principal(self, l1, l2):
-        return l1, l2, np.full_like(l1, self.l0)
+        return self.desc.hoop_of_volume(L_s), float(x[2 * self.grid.N]), L_s - self.J0
 
 
 class SlabFV(FVShape):
     """No closure: lz = J / l0^2 pointwise, sigma_zz = 0 everywhere; the thickness ratio is
     the cell sum of lz (exact for cell averages)."""
-
-    dim = 1
 
     def split(self, x):
         N = self.grid.N
@@ -240,26 +188,17 @@ class SlabFV(FVShape):
 
     def nodes(self, J, L, Js):
         Jall = np.concatenate([J, Js[..., None]], axis=-1)
-        lz = Jall / self.l0**2
+        lz = self.desc.resolved(Jall, self.l0)
         return lz, np.full_like(lz, self.l0), None
 
     def faces(self, J_f, L):
-        lz = J_f / self.l0**2
+        lz = self.desc.resolved(J_f, self.l0)
         return lz, np.full_like(lz, self.l0)
-
-    def rate(self, l1, l2, rho):
-        return 0.0
-
-    def principal(self, l1, l2):
-        return l1, l2, l2
 
     def bath(self, x):
         N = self.grid.N
         uptake = float(np.sum(self.grid.w * (x[:N] - self.J0)))   # int_0^1 (J - J0) dZ
         return (self.J0 + uptake) / self.l0**2, float(x[N]), uptake
-
-
-FV_SHAPES = {"sphere": SphereFV, "cylinder": CylinderFV, "slab": SlabFV}
 
 
 def fv_shape(params, shape: RadialShape, c: cl.Coefficients, n_points: int,
@@ -269,9 +208,9 @@ def fv_shape(params, shape: RadialShape, c: cl.Coefficients, n_points: int,
         raise ParameterError(f"geometry.axial = {params.geometry.axial!r} is not allowed with "
                              "the fd solver: it solves the cylinder held at its prepared "
                              "axial stretch (plane strain).")
-    kind = FV_SHAPES[shape.name]
-    return kind(shape, c, FVGrid(n_points, grading, kind.dim), params.material.J0)
+    kind = RadialFV if shape.desc.has_hoop else SlabFV
+    return kind(shape, c, FVGrid(n_points, grading, shape.desc.dim), params.material.J0)
 
 
-__all__ = ["FVGrid", "FVShape", "SphereFV", "CylinderFV", "SlabFV", "FV_SHAPES", "fv_shape",
-           "radial_faces", "RADIAL_BANDS"]
+__all__ = ["FVGrid", "FVShape", "RadialFV", "SlabFV", "fv_shape", "radial_faces",
+           "RADIAL_BANDS"]
