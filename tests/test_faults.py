@@ -233,8 +233,9 @@ def test_interrupt_keeps_history_and_summary(tmp_path, sig, status):
     out = tmp_path / "o"
     _other_run(out)
     p = start(*LONG_RUN, "--out", out)
-    _wait_for(out / "checkpoint.npz", p)   # after the first profile output time
-    time.sleep(0.5)
+    # at once after the first profile output time: early in the run on any machine (a pause
+    # here let a fast machine, or a process starved by a parallel test, finish first)
+    _wait_for(out / "checkpoint.npz", p)
     p.send_signal(sig)
     assert p.wait(timeout=60) == status
     one_sentence(p.stderr.read())
@@ -259,8 +260,7 @@ LONG_FD_ADAPTIVE_RUN = ["run", "--quiet", "--solver", "fd", "--preset", "membran
 def test_sigkill_then_resume_gives_the_uninterrupted_history(tmp_path, run):
     ref, out = tmp_path / "ref", tmp_path / "o"
     p = start(*run, "--out", out)
-    _wait_for(out / "checkpoint.npz", p)
-    time.sleep(1.0 if "fd" not in run else 0.3)
+    _wait_for(out / "checkpoint.npz", p)     # the first profile output time: early
     p.send_signal(signal.SIGKILL)
     p.wait(timeout=60)
     assert gelswell(*run, "--out", ref).returncode == 0

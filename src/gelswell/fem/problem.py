@@ -37,7 +37,8 @@ def constants(msh, params: Parameters) -> cl.Coefficients:
     return cl.Coefficients(n=K(c.n), alpha=K(c.alpha), chi0=K(c.chi0), chi1=K(c.chi1),
                            beta=K(c.beta), delta=K(c.delta), g_m=K(c.g_m),
                            h_over_a=K(c.h_over_a), law=c.law,
-                           log_floor=params.numerics.log_floor, permeability=c.permeability)
+                           log_floor=params.numerics.log_floor, permeability=c.permeability,
+                           mixing=c.mixing)
 
 
 def surface_cell(n_cells: int, grading: float) -> float:

@@ -39,19 +39,23 @@ class Coefficients:
     log_floor: float = 0.0
     #: D(J)/D0 (:mod:`gelswell.model.laws`; ``material.permeability``)
     permeability: laws.Permeability = laws.get("paper")
+    #: chi(J) (:mod:`gelswell.model.laws`; ``material.mixing``)
+    mixing: laws.Mixing = laws.get("paper", "mixing")
 
     @classmethod
     def from_parameters(cls, params) -> "Coefficients":
         m = params.material
         return cls(n=params.n, alpha=m.alpha, chi0=m.chi0, chi1=m.chi1, beta=m.beta,
                    delta=m.delta, g_m=params.g_m, h_over_a=params.h_over_a,
-                   law=params.membrane.law, permeability=laws.get(m.permeability))
+                   law=params.membrane.law, permeability=laws.get(m.permeability),
+                   mixing=laws.get(m.mixing, "mixing"))
 
 
 # ------------------------------------------------------------- mixing ----
 def chi(J, c: Coefficients):
-    """chi(J) = chi0 + chi1 phi (1 - phi) with phi = 1/J (eq. 8)."""
-    return c.chi0 + c.chi1 * (J - 1) / J**2
+    """chi(J) of the law ``c.mixing`` (the paper's: chi0 + chi1 phi (1 - phi) with
+    phi = 1/J, eq. 8)."""
+    return c.mixing.chi(J, c)
 
 
 def W_mix(J, c: Coefficients):
@@ -75,14 +79,12 @@ def mu_mix(J, c: Coefficients):
         log_term = _ln_guarded(J - 1, c.log_floor) - o.ln(J)
     else:
         log_term = o.ln((J - 1) / J)
-    return (log_term + (1 - 1 / c.alpha) / J + (c.chi0 - c.chi1) / J**2
-            + 4 * c.chi1 / J**3 - 3 * c.chi1 / J**4)
+    return c.mixing.mu_mix(log_term, J, c)
 
 
 def dmu_mix_dJ(J, c: Coefficients):
     """d mu_mix / dJ."""
-    return (1 / (J - 1) - 1 / J - (1 - 1 / c.alpha) / J**2 - 2 * (c.chi0 - c.chi1) / J**3
-            - 12 * c.chi1 / J**4 + 12 * c.chi1 / J**5)
+    return c.mixing.dmu_mix_dJ(J, c)
 
 
 # ---------------------------------------------------- tensor form (any geometry) ----

@@ -1,5 +1,5 @@
-"""Laws as objects, chosen by name in the parameters (``material.permeability``), with a
-registry a user adds their own to from Python.
+"""Laws as objects, chosen by name in the parameters (``material.permeability``,
+``material.mixing``, ``membrane.law``), with a registry a user adds their own to from Python.
 
 A permeability law is :class:`Permeability`: ``law(J, c)`` is ``D(J)/D0``, the
 deformation-dependent factor of the Darcy mobility ``M = D0 (D(J)/D0) (J - 1) C^-1``
@@ -62,6 +62,78 @@ class PaperPermeability(Permeability):
 
     def unshifted(self, J, c):
         return (J - 1) / J * J ** c.beta
+
+
+class Mixing:
+    """The Flory-Huggins interaction parameter chi(J) (``material.mixing``; docs/model.md
+    section 3): the mixing energy is ``W_mix = (J - 1) ln((J - 1)/J) - ln(J)/alpha
+    + chi(J) (J - 1)/J``, so that its chi term enters the chemical potential as
+    ``d/dJ [chi (J - 1)/J]``.  Subclasses set ``name`` and define :meth:`chi`, :meth:`dchi`
+    and :meth:`d2chi` (its first two derivatives in J; NumPy, complex and UFL values), or
+    the terms :meth:`mu_chi` and :meth:`dmu_chi` in closed form."""
+
+    name = ""
+
+    def chi(self, J, c):
+        raise NotImplementedError
+
+    def dchi(self, J, c):
+        raise NotImplementedError
+
+    def d2chi(self, J, c):
+        raise NotImplementedError
+
+    def mu_chi(self, J, c):
+        """d/dJ [chi(J) (J - 1)/J], the chi term of mu_mix."""
+        return self.dchi(J, c) * (J - 1) / J + self.chi(J, c) / J**2
+
+    def dmu_chi(self, J, c):
+        """d/dJ of :meth:`mu_chi`."""
+        return (self.d2chi(J, c) * (J - 1) / J + 2 * self.dchi(J, c) / J**2
+                - 2 * self.chi(J, c) / J**3)
+
+    def mu_mix(self, log_term, J, c):
+        """mu_mix = dW_mix/dJ with ``log_term`` = ln((J - 1)/J) (eq. 11)."""
+        return log_term + (1 - 1 / c.alpha) / J + self.mu_chi(J, c)
+
+    def dmu_mix_dJ(self, J, c):
+        """d mu_mix / dJ."""
+        return 1 / (J - 1) - 1 / J - (1 - 1 / c.alpha) / J**2 + self.dmu_chi(J, c)
+
+    def __repr__(self) -> str:
+        return f"<mixing law {self.name!r}>"
+
+
+class PaperMixing(Mixing):
+    """chi = chi0 + chi1 phi (1 - phi), phi = 1/J: eq. 8 of the paper (``chi0``, ``chi1`` of
+    the Coefficients); its terms of mu_mix in closed form (eq. 11)."""
+
+    name = "paper"
+
+    def chi(self, J, c):
+        return c.chi0 + c.chi1 * (J - 1) / J**2
+
+    def dchi(self, J, c):
+        return c.chi1 * (2 - J) / J**3
+
+    def d2chi(self, J, c):
+        return c.chi1 * (2 * J - 6) / J**4
+
+    def mu_chi(self, J, c):
+        return (c.chi0 - c.chi1) / J**2 + 4 * c.chi1 / J**3 - 3 * c.chi1 / J**4
+
+    def dmu_chi(self, J, c):
+        return -2 * (c.chi0 - c.chi1) / J**3 - 12 * c.chi1 / J**4 + 12 * c.chi1 / J**5
+
+    # eq. 11 and its derivative summed term by term, in the order of gelswell 0.3 (the same
+    # round-off, the same runs to the last bit)
+    def mu_mix(self, log_term, J, c):
+        return (log_term + (1 - 1 / c.alpha) / J + (c.chi0 - c.chi1) / J**2
+                + 4 * c.chi1 / J**3 - 3 * c.chi1 / J**4)
+
+    def dmu_mix_dJ(self, J, c):
+        return (1 / (J - 1) - 1 / J - (1 - 1 / c.alpha) / J**2 - 2 * (c.chi0 - c.chi1) / J**3
+                - 12 * c.chi1 / J**4 + 12 * c.chi1 / J**5)
 
 
 class MembraneLaw:
@@ -169,16 +241,19 @@ class ThinShell(MembraneLaw):
 
 _REGISTRY: dict[str, dict[str, object]] = {
     "permeability": {"paper": PaperPermeability()},
+    "mixing": {"paper": PaperMixing()},
     "membrane": {law.name: law for law in (NoMembrane(), PaperMembrane(), ThinShell())},
 }
-_BASES = {"permeability": Permeability, "membrane": MembraneLaw}
+_BASES = {"permeability": Permeability, "mixing": Mixing, "membrane": MembraneLaw}
 #: the parameter each kind of law is chosen by
-_KEYS = {"permeability": "material.permeability", "membrane": "membrane.law"}
+_KEYS = {"permeability": "material.permeability", "mixing": "material.mixing",
+         "membrane": "membrane.law"}
 
 
 def register(law, kind: str = "permeability") -> None:
-    """Make ``law`` (an instance of :class:`Permeability`, or of :class:`MembraneLaw` with
-    ``kind="membrane"``) choosable by its ``name``.  A name
+    """Make ``law`` (an instance of :class:`Permeability`, or of :class:`Mixing` with
+    ``kind="mixing"``, or of :class:`MembraneLaw` with ``kind="membrane"``) choosable by its
+    ``name``.  A name
     taken by another law is refused (the FEM keeps the forms a law was compiled into)."""
     base = _BASES[kind]
     if not isinstance(law, base) or not isinstance(law.name, str) or not law.name:
@@ -218,5 +293,5 @@ def get(name: str, kind: str = "permeability"):
                          "gelswell.model.laws.register, or module:attribute.")
 
 
-__all__ = ["Permeability", "PaperPermeability", "MembraneLaw", "NoMembrane", "PaperMembrane",
-           "ThinShell", "register", "names", "get", "ops"]
+__all__ = ["Permeability", "PaperPermeability", "Mixing", "PaperMixing", "MembraneLaw",
+           "NoMembrane", "PaperMembrane", "ThinShell", "register", "names", "get", "ops"]

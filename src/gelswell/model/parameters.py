@@ -65,6 +65,7 @@ class Material:
     J0: float = 1.02            # initial swelling ratio (not perfectly dry)
     delta: float = 0.1          # start-up shift of the permeability, paper section 2.8
     permeability: str = "paper"  # the law D(J)/D0 by name (gelswell.model.laws)
+    mixing: str = "paper"        # the law chi(J) by name (gelswell.model.laws)
 
     def __post_init__(self) -> None:
         for name in ("T", "Omega", "N", "alpha", "D0"):
@@ -74,11 +75,13 @@ class Material:
         for name in ("beta", "delta"):
             _non_negative(f"material.{name}", getattr(self, name))
         _finite("material.J0", self.J0)
-        if not isinstance(self.permeability, str):
-            raise ParameterError(f"material.permeability = {self.permeability!r} is not "
-                                 "allowed: it is the name of a law (gelswell.model.laws).")
         from gelswell.model import laws
-        laws.get(self.permeability)
+        for kind in ("permeability", "mixing"):
+            name = getattr(self, kind)
+            if not isinstance(name, str):
+                raise ParameterError(f"material.{kind} = {name!r} is not allowed: it is the "
+                                     "name of a law (gelswell.model.laws).")
+            laws.get(name, kind)
         if self.J0 <= 1.0:
             raise ParameterError(
                 f"material.J0 = {self.J0!r} is not allowed: the initial swelling ratio must be "
