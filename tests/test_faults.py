@@ -281,6 +281,30 @@ def test_sigkill_then_resume_gives_the_uninterrupted_history(tmp_path, run):
     assert not (out / "checkpoint.npz").exists()
 
 
+#: the run of tests/data/checkpoint-0.3 (gelswell 0.3.0, killed at step 59 of 400)
+RUN_0_3 = ["run", "--quiet", "--preset", "membrane-2.24MPa", "--set",
+           "numerics.stepping=geometric", "--set", "numerics.n_steps=400", "--hours", "2",
+           "--no-fields"]
+
+
+@pytest.mark.slow
+def test_a_checkpoint_of_0_3_resumes(tmp_path):
+    """A format-1 checkpoint written by gelswell 0.3.0 continues with this version to the
+    history of this version's uninterrupted run (1e-10), with the same steps."""
+    out, ref = tmp_path / "o", tmp_path / "ref"
+    shutil.copytree(ROOT / "tests" / "data" / "checkpoint-0.3", out)
+    (out / "README.md").unlink()
+    proc = gelswell("run", "--resume", out)
+    assert proc.returncode == 0, proc.stderr
+    assert gelswell(*RUN_0_3, "--out", ref).returncode == 0
+    a, b = read_history_csv(ref / "history.csv"), read_history_csv(out / "history.csv")
+    for k in a:
+        np.testing.assert_allclose(b[k], a[k], rtol=1e-10, atol=1e-300, err_msg=k)
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (ref, out))
+    assert sb["complete"] is True and sb["stats"]["steps"] == sa["stats"]["steps"] == 400
+    assert not (out / "checkpoint.npz").exists()
+
+
 def test_resume_without_checkpoint(tmp_path):
     proc = gelswell("run", "--resume", tmp_path)
     assert proc.returncode == 2
