@@ -134,12 +134,15 @@ def _leaves(obj, prefix=""):
         yield prefix, obj
 
 
-def _summary_diff(a: dict, b: dict, added=()) -> tuple[float, list[str]]:
+def _summary_diff(a: dict, b: dict, added=()) -> tuple[float, list[str], bool]:
+    """(the largest difference of the numbers, notes, whether anything but a number
+    differs: a key in one only, not allowed by ``added``, or another string)."""
     la = {k: v for k, v in _leaves(a) if k.split(".")[-1] not in UNCOMPARED}
     lb = {k: v for k, v in _leaves(b) if k.split(".")[-1] not in UNCOMPARED}
-    notes = [f"only in one: {k}" for k in sorted(set(la) ^ set(lb)) if k not in added]
-    notes += [f"added (allowed): {k} = {lb[k]!r}" for k in sorted(set(lb) - set(la))
-              if k in added]
+    allowed = {k for k in set(lb) - set(la) if k in added}
+    other = sorted((set(la) ^ set(lb)) - allowed)
+    notes = [f"only in one: {k}" for k in other]
+    notes += [f"added (allowed): {k} = {lb[k]!r}" for k in sorted(allowed)]
     worst = 0.0
     for k in sorted(set(la) & set(lb)):
         x, y = la[k], lb[k]
@@ -151,7 +154,8 @@ def _summary_diff(a: dict, b: dict, added=()) -> tuple[float, list[str]]:
                 notes.append(f"{k}: {x!r} / {y!r}")
         elif x != y:
             notes.append(f"{k}: {x!r} / {y!r}")
-    return worst, notes
+            other.append(k)
+    return worst, notes, bool(other)
 
 
 def _fields(path: Path) -> dict[str, np.ndarray]:
@@ -187,6 +191,7 @@ def compare(a: Path, b: Path, rtol: float, added=()) -> int:
             if not ((da / fname).is_file() and (db / fname).is_file()):
                 continue
             notes: list[str] = []
+            other = False
             if fname == "history.csv":
                 ha, hb = _history(da / fname), _history(db / fname)
                 items = list(ha)
@@ -202,13 +207,13 @@ def compare(a: Path, b: Path, rtol: float, added=()) -> int:
                 sa = json.loads((da / fname).read_text().replace(str(da), "DIR"))
                 sb = json.loads((db / fname).read_text().replace(str(db), "DIR"))
                 items = list(_leaves(sa))
-                worst, notes = _summary_diff(sa, sb, added)
+                worst, notes, other = _summary_diff(sa, sb, added)
             else:
                 fa, fb = _fields(da / fname), _fields(db / fname)
                 items = list(fa)
                 worst = (max((_worst(fa[k], fb[k]) for k in fa), default=0.0)
                          if sorted(fa) == sorted(fb) else math.inf)
-            bad = worst > rtol or bool([n for n in notes if _material(n, rtol)])
+            bad = worst > rtol or other
             ok = ok and not bad
             print(f"{name:<26} {fname:<14} {len(items):>6} {worst:>20.3e}"
                   + ("  DIFFERS" if bad else ""))
@@ -216,20 +221,6 @@ def compare(a: Path, b: Path, rtol: float, added=()) -> int:
                 print(f"{'':<26}   {n[:150]}")
     print("identical to rtol %g" % rtol if ok else "DIFFER (rtol %g)" % rtol)
     return 0 if ok else 1
-
-
-def _material(note: str, rtol: float) -> bool:
-    """A summary note that counts as a difference: every one but a number within rtol."""
-    if note.startswith("added (allowed)"):
-        return False
-    if ": " not in note or note.startswith("only in one"):
-        return True
-    x, _, y = note.split(": ", 1)[1].partition(" / ")
-    try:
-        fx, fy = float(x), float(y)
-    except ValueError:
-        return True
-    return _worst(np.array([fx]), np.array([fy])) > rtol
 
 
 def main(argv: list[str] | None = None) -> int:

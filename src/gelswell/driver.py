@@ -293,7 +293,7 @@ class Run:
         if self.root and self.out_dir is not None:
             checkpoint.remove(self.out_dir)     # complete: not needed
         if res is not None and self.ringing_check:
-            check_ringing(res, self.out_dir if self.root else None, self._write)
+            check_ringing(res, self._write if self.out_dir is not None else None)
         return res
 
     def accepted_initial(self) -> None:
@@ -329,22 +329,19 @@ class Run:
             pass
 
 
-def check_ringing(res: SwellingResult, out_dir=None, write=None) -> None:
+def check_ringing(res: SwellingResult, write=None) -> None:
     """Look for Crank-Nicolson ringing left at the end of a run: the last steps' stretch
     increments alternating in sign, each above :data:`gelswell.stepping.RINGING_TOL`.  An
     amplitude above :data:`RINGING_FAIL_AMPLITUDE` (the final stretch is off by about that
     much) raises :class:`SolverFailure`; a smaller one is recorded as
-    ``stats["ringing_amplitude_at_end"]``.  ``write(res, summary_only)`` saves the changed
-    result into ``out_dir`` (if given)."""
+    ``stats["ringing_amplitude_at_end"]``.  ``write(res, summary_only)`` (if given) saves
+    the changed result."""
     amp = ringing_amplitude(res.stretch)
     if amp is None:
         return
-    if write is None:
-        def write(r, summary_only=False):
-            return r.save_summary(out_dir) if summary_only else r.save(out_dir)
     if amp <= RINGING_FAIL_AMPLITUDE:
         res.stats["ringing_amplitude_at_end"] = amp
-        if out_dir is not None:
+        if write is not None:
             write(res, True)
         return
     res.complete = False
@@ -352,7 +349,7 @@ def check_ringing(res: SwellingResult, out_dir=None, write=None) -> None:
                    f"(amplitude {amp:.3g}): the steps are too large for theta = "
                    f"{res.parameters.get('numerics.theta')}; use numerics.theta=1 or more "
                    "numerics.n_steps.")
-    if out_dir is not None:
+    if write is not None:
         write(res)
     raise SolverFailure(res.message, res)
 

@@ -54,6 +54,14 @@ def output_times(grid: np.ndarray, n: int) -> np.ndarray:
     return np.geomspace(max(grid[1], tau_end * 1e-6), tau_end, n)
 
 
+def profile_times(tau_end: float, grid, first_step: float, n: int, given=None) -> np.ndarray:
+    """The sorted profile output times of a run: ``given``, else :func:`output_times` of
+    the geometric ``grid`` (adaptive steps, ``grid`` None: of ``[0, first_step, tau_end]``)."""
+    if given is None:
+        given = output_times(np.array([0.0, first_step, tau_end]) if grid is None else grid, n)
+    return np.sort(np.asarray(given, dtype=float))
+
+
 # ------------------------------------------------------------------ ringing ----
 #: stretch increments smaller than this are not counted as ringing (round-off, plateaus)
 RINGING_TOL = 1e-6

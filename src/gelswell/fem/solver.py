@@ -34,7 +34,14 @@ from gelswell.fem.snes import (
 from gelswell.geometry.radial import creasing
 from gelswell.model import equilibrium
 from gelswell.model.parameters import Parameters, from_dict
-from gelswell.stepping import MERGE, Schedule, StepRejected, output_times, step_tolerance, time_grid
+from gelswell.stepping import (
+    MERGE,
+    Schedule,
+    StepRejected,
+    profile_times,
+    step_tolerance,
+    time_grid,
+)
 
 __all__ = ["OPTIONS_PREFIX", "FemStepper", "solve", "resume"]
 
@@ -352,12 +359,9 @@ def _run(params: Parameters, tau_end: float, seconds_per_tau: float, out_dir, co
                          petsc_options=petsc_options)
     num = params.numerics
     grid = None if stepper.adaptive else time_grid(tau_end, num.n_steps, num.first_step)
-    if profile_tau is None:
-        span = np.array([0.0, num.first_step, tau_end]) if grid is None else grid
-        profile_tau = output_times(span, num.n_profiles)
-    schedule = Schedule(float(tau_end), np.sort(np.asarray(profile_tau, dtype=float)),
-                        num.theta, num.n_startup, num.max_cutbacks, grid=grid,
-                        first_step=stepper.first_step, tol=num.time_tol,
+    outputs = profile_times(tau_end, grid, num.first_step, num.n_profiles, profile_tau)
+    schedule = Schedule(float(tau_end), outputs, num.theta, num.n_startup, num.max_cutbacks,
+                        grid=grid, first_step=stepper.first_step, tol=num.time_tol,
                         max_step_ratio=num.max_step_ratio, damp_ringing=True)
     return Run(stepper, schedule, params, seconds_per_tau=seconds_per_tau,
                equilibrium_stretch=stepper.equilibrium_stretch, shape=stepper.prob.geom,

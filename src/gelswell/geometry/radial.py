@@ -140,8 +140,6 @@ class RadialShape:
     def stress_rate(self, u, c):
         """-d sigma_1 / d rho, the rate of the normal true stress from radial equilibrium
         (UFL): the pore pressure cancels from sigma_1 - sigma_2 = n (l1^2 - l2^2)/J."""
-        if not self.desc.has_hoop:
-            return 0.0 * u
         l1, l2 = self._stretches(u)
         return self.desc.rate(l1, l2, self.rho, c)
 
@@ -162,8 +160,6 @@ class RadialShape:
 
     def membrane_traction(self, u, c):
         """Nominal Robin traction of the membrane on the bath face (per reference area)."""
-        if not self.desc.has_hoop:
-            return 0.0 * u
         return self.desc.membrane_traction(self.face_stretch(u), c)
 
     def surface_stress(self, stretch, c):

@@ -23,9 +23,6 @@ from gelswell.model import laws
 if TYPE_CHECKING:
     from gelswell.model.constitutive import Coefficients
 
-#: the laws of this version (others: gelswell.model.laws.register)
-LAWS = ("none", "paper", "thin-shell")
-
 
 def law(c: Coefficients) -> laws.MembraneLaw:
     """The membrane law of the Coefficients (``membrane.law``, :mod:`gelswell.model.laws`)."""

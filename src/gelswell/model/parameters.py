@@ -17,12 +17,12 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from ..errors import ParameterError
-from . import shapes
+from . import laws, shapes
 
 #: Boltzmann constant, J/K (exact, SI 2019).
 K_B = 1.380649e-23
 
-MEMBRANE_LAWS = ("none", "paper", "thin-shell")
+MEMBRANE_LAWS = laws.names("membrane")   # the built-in ones (gelswell.model.laws)
 RADIAL_SHAPES = tuple(shapes.SHAPES)      # the 1-D shapes (gelswell.model.shapes)
 #: shapes of a gmsh mesh named by ``geometry.mesh`` (docs/meshes.md)
 MESH_SHAPES = ("axisymmetric", "solid")
@@ -75,7 +75,6 @@ class Material:
         for name in ("beta", "delta"):
             _non_negative(f"material.{name}", getattr(self, name))
         _finite("material.J0", self.J0)
-        from gelswell.model import laws
         for kind in ("permeability", "mixing"):
             name = getattr(self, kind)
             if not isinstance(name, str):
@@ -148,7 +147,6 @@ class Membrane:
         if not isinstance(self.law, str):
             raise ParameterError(f"membrane.law = {self.law!r} is not allowed: it is the "
                                  "name of a law (gelswell.model.laws).")
-        from gelswell.model import laws
         laws.get(self.law, "membrane")
         _positive("membrane.G_m", self.G_m)
         _positive("membrane.h", self.h)

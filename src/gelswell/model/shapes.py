@@ -193,7 +193,7 @@ class Slab(Shape1D):
     has_hoop = False
 
     def rate(self, l1, l2, rho, c):
-        return 0.0
+        return 0.0 * l1
 
     def homogeneous_J(self, lam):
         return self.l0**2 * lam

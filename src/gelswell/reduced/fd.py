@@ -89,7 +89,7 @@ from gelswell.model import equilibrium
 from gelswell.model.parameters import STEPPINGS, Parameters, from_dict
 from gelswell.reduced.fd_shapes import RADIAL_BANDS, fv_shape, radial_faces
 from gelswell.results import PROFILE_FIELDS, SwellingResult
-from gelswell.stepping import Schedule, StepRejected, output_times, time_grid_c
+from gelswell.stepping import Schedule, StepRejected, profile_times, time_grid_c
 from gelswell.stepping import growth_rate as _growth_rate
 
 #: Bandwidths of the sphere's and the cylinder's Jacobian (lower, upper); the slab's are
@@ -512,12 +512,9 @@ def _run(params, tau_end, seconds_per_tau, out_dir, comm, o: dict, profile_tau,
     num = params.numerics
     adaptive = o["stepping"] == "adaptive"
     grid = None if adaptive else time_grid_c(tau_end, o["n_steps"], o["growth_rate"])
-    if profile_tau is None:
-        span = np.array([0.0, o["first_step"], tau_end]) if grid is None else grid
-        profile_tau = output_times(span, num.n_profiles)
-    schedule = Schedule(float(tau_end), np.sort(np.asarray(profile_tau, dtype=float)),
-                        o["theta"], o["n_startup"], num.max_cutbacks, grid=grid,
-                        first_step=o["first_step"], tol=num.time_tol,
+    outputs = profile_times(tau_end, grid, o["first_step"], num.n_profiles, profile_tau)
+    schedule = Schedule(float(tau_end), outputs, o["theta"], o["n_startup"],
+                        num.max_cutbacks, grid=grid, first_step=o["first_step"], tol=num.time_tol,
                         max_step_ratio=num.max_step_ratio)
     stepper = FdStepper(params, o, seconds_per_tau)
     return Run(stepper, schedule, params, seconds_per_tau=seconds_per_tau,
