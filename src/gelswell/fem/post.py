@@ -89,6 +89,9 @@ class Post:
         ds = prob.ds_of("bath")
         self.f_u = compat.form(u * ds)
         self.f_J = compat.form(geom.J(u) * ds)
+        inner = geom.desc.inner            # a hollow shape's free inner face
+        self.inner = inner
+        self.f_u_inner = compat.form(u * prob.ds_of("inner")) if inner else None
         # pointwise inflow rate through the bath face (new and old time level)
         self.f_flux = compat.form(geom.inflow_rate(geom.normal_mobility(u, c), mu) * ds)
         self.f_flux_n = compat.form(geom.inflow_rate(geom.normal_mobility(u_n, c), mu_n) * ds)
@@ -140,6 +143,10 @@ class Post:
     def surface(self) -> tuple[float, float]:
         """(u, J) on the bath face."""
         return self.scalar(self.f_u), self.scalar(self.f_J)
+
+    def inner_radius(self) -> float:
+        """The current radius of a hollow shape's inner face (0: a solid shape)."""
+        return self.inner + self.scalar(self.f_u_inner) if self.inner else 0.0
 
     def step_inflow(self) -> float:
         """Water taken up over the last step, per dry volume (the consistent flux)."""

@@ -46,11 +46,14 @@ def surface_cell(n_cells: int, grading: float) -> float:
     return (1.0 / n_cells) ** grading
 
 
-def graded_mesh(comm, n_cells: int, grading: float):
-    """Mesh of [0, 1], cells shrinking toward rho = 1: x -> 1 - (1 - x)^grading."""
+def graded_mesh(comm, n_cells: int, grading: float, inner: float = 0.0):
+    """Mesh of [inner, 1], cells shrinking toward rho = 1:
+    x -> 1 - (1 - inner) (1 - x)^grading (the fd solver's faces)."""
     msh = compat.interval_mesh(comm, n_cells)
     x = msh.geometry.x
     x[:, 0] = 1.0 - (1.0 - x[:, 0]) ** grading
+    if inner:
+        x[:, 0] = inner + (1.0 - inner) * x[:, 0]
     return msh
 
 
@@ -160,8 +163,10 @@ def boundary_conditions(prob: MixedProblem, tags, fdim: int) -> None:
     bath = compat.constant_bc(W, 1, prob.bath_mu_dofs, prob.mu_b)
     geom = prob.geom
     if not geom.on_mesh:
-        fixed = compat.sub_dofs(W, 0, fdim, tags.find(prob.tag[geom.fixed]))
-        prob.bcs = [compat.zero_bc(W, 0, fixed), bath]
+        prob.bcs = [bath]
+        if geom.fixed is not None:    # a hollow shape's inner face is free
+            fixed = compat.sub_dofs(W, 0, fdim, tags.find(prob.tag[geom.fixed]))
+            prob.bcs = [compat.zero_bc(W, 0, fixed), bath]
         return
     prob.bcs = [bath]
     for name, components in geom.held.items():   # held at the prepared value (l0 - 1) X_j
@@ -209,7 +214,7 @@ def setup(comm, params: Parameters) -> MixedProblem:
         prob = build(msh, params, facet_tags, tag)
         boundary_conditions(prob, facet_tags, msh.topology.dim - 1)
         return prob
-    msh = graded_mesh(comm, num.n_elements, num.grading)
+    msh = graded_mesh(comm, num.n_elements, num.grading, shape.desc.inner)
     tag = {name: i + 1 for i, name in enumerate(shape.boundaries)}
     facet_tags, fdim = compat.vertex_tags(
         msh, {tag[name]: x0 for name, x0 in shape.boundaries.items()})

@@ -172,7 +172,8 @@ class FemStepper:
         u_s, J_s = self.post.surface()
         geom = self.prob.geom
         lam = geom.face_stretch(u_s)
-        return dict(stretch=lam, J_surface=J_s, uptake=geom.volume_ratio(lam) - self.prob.J0,
+        uptake = geom.volume_ratio(lam, self.post.inner_radius()) - self.prob.J0
+        return dict(stretch=lam, J_surface=J_s, uptake=uptake,
                     flux_integral=self.flux_consistent)
 
     def profiles(self) -> dict:

@@ -153,10 +153,11 @@ class RadialShape:
         """Outward stretch of the bath face (r/R; h/H for the slab): 1 + u there."""
         return 1 + u
 
-    def volume_ratio(self, stretch):
+    def volume_ratio(self, stretch, r_inner=0.0):
         """Gel volume over dry volume when the bath face has the outward stretch ``stretch``
-        (exact: the volume follows the bath face)."""
-        return self.desc.homogeneous_J(stretch)
+        (and a hollow shape's inner face the current radius ``r_inner``): exact, the volume
+        follows the faces."""
+        return self.desc.volume_ratio(stretch, r_inner)
 
     def membrane_traction(self, u, c):
         """Nominal Robin traction of the membrane on the bath face (per reference area)."""
@@ -189,7 +190,7 @@ def shape_of(params):
     holding l0 = J0^(1/3)."""
     l0 = params.material.J0 ** (1.0 / 3.0)
     if params.geometry.shape in SHAPES:
-        return RadialShape(shape(params.geometry.shape, l0))
+        return RadialShape(shape(params.geometry.shape, l0, params.geometry.inner_radius))
     return MESH_SHAPES[params.geometry.shape](l0)
 
 

@@ -141,10 +141,38 @@ def _solve_kept(params: Parameters) -> EquilibriumState:
     return _solve(params)
 
 
+def _solve_own(params: Parameters, c: cl.Coefficients, desc) -> EquilibriumState:
+    """The final state of a shape that solves its own (not homogeneous: the hollow sphere in a
+    membrane); the pressures and stresses are those at the bath face, J the gel's volume
+    ratio."""
+    st = desc.equilibrium(c, equilibrium_stretch(c, shape=desc.solid, l0=desc.l0))
+    unit = params.material.stress_unit
+    lam, Js, l1s = st["stretch"], st["J_surface"], st["l1_surface"]
+    P_m = float(desc.membrane_pressure(lam, c))
+    mix = float(cl.mu_mix(Js, c))
+    rel = abs(st["residual"]) / st["scale"] if st["scale"] > 0 else abs(st["residual"])
+    if not rel <= RESIDUAL_RTOL:
+        raise EquilibriumError(
+            f"the equilibrium of these parameters cannot be resolved in double precision: the "
+            f"{desc.name}'s best state leaves a residual of {abs(st['residual']):.3g} kT, "
+            f"{rel:.2g} of the size of its terms (allowed: {RESIDUAL_RTOL:g}).")
+    J = st["J"]
+    return EquilibriumState(
+        stretch=lam, J=J, fluid_fraction=1.0 - 1.0 / J, polymer_fraction=1.0 / J,
+        surface_stress_Pa=-P_m * unit + 0.0, membrane_pressure_Pa=P_m * unit,
+        pore_pressure_Pa=-mix * unit, osmotic_pressure_Pa=mix * unit,
+        effective_stress_Pa=float(c.n * (l1s**2 - 1) / Js) * unit,
+        D_inf_m2_s=params.material.D0 * float(cl.permeability_unshifted(J, c)),
+        residual=st["residual"], chi=float(cl.chi(J, c)), shape=desc.name,
+        held_stress_Pa=0.0, relative_residual=rel)
+
+
 def _solve(params: Parameters) -> EquilibriumState:
     c = cl.Coefficients.from_parameters(params)
     shape = reference_shape(params.geometry.shape)
     l0 = params.material.J0 ** (1.0 / 3.0)
+    if shape in SHAPES and shapes.SHAPES[shape].hollow:
+        return _solve_own(params, c, shapes.shape(shape, l0, params.geometry.inner_radius))
     lam = equilibrium_stretch(c, shape=shape, l0=l0)
     J = float(homogeneous_J(lam, shape, l0))
     unit = params.material.stress_unit

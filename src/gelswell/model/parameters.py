@@ -107,6 +107,7 @@ class Geometry:
     shape: str = "sphere"       # "sphere", "cylinder", "slab", "axisymmetric" or "solid"
     axial: str = "held"         # cylinder only: the axial stretch stays at J0^(1/3)
     mesh: str = ""              # axisymmetric and solid: a .msh file, or a name in meshes/
+    inner_radius: float = 0.0   # a hollow shape's dry inner radius, in units of a (0: solid)
 
     def __post_init__(self) -> None:
         _positive("geometry.a", self.a)
@@ -123,6 +124,17 @@ class Geometry:
                 f"geometry.shape = {self.shape!r} needs geometry.mesh: a gmsh .msh file with "
                 "the physical groups of docs/meshes.md, or the name of a mesh in meshes/ "
                 "(e.g. geometry.mesh=sphere-axisymmetric).")
+        hollow = self.shape in RADIAL_SHAPES and shapes.SHAPES[self.shape].hollow
+        if not (isinstance(self.inner_radius, (int, float)) and 0.0 <= self.inner_radius < 1.0
+                and (self.inner_radius > 0.0) == hollow):
+            raise ParameterError(
+                f"geometry.inner_radius = {self.inner_radius!r} is not allowed with "
+                f"geometry.shape = {self.shape!r}: "
+                + ("a hollow shape needs its dry inner radius, a number between 0 and 1 "
+                   "(in units of geometry.a, the outer radius)." if hollow else
+                   "only a hollow shape (" + ", ".join(
+                       repr(k) for k, v in shapes.SHAPES.items() if v.hollow)
+                   + ") has an inner radius; leave it at 0."))
         if self.shape not in MESH_SHAPES and self.mesh:
             raise ParameterError(
                 f"geometry.mesh = {self.mesh!r} was set but geometry.shape = {self.shape!r} is "
@@ -296,6 +308,8 @@ class Parameters:
                     continue  # only a cylinder has an axial stretch
                 if (sec, f.name) == ("geometry", "mesh") and not self.geometry.on_mesh:
                     continue  # the 1-D shapes make their own mesh
+                if (sec, f.name) == ("geometry", "inner_radius") and not obj.inner_radius:
+                    continue  # only a hollow shape has one
                 v = getattr(obj, f.name)
                 lines.append(f"{f.name} = " + (f'"{v}"' if isinstance(v, str) else repr(v)))
             lines.append("")

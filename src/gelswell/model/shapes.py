@@ -49,13 +49,30 @@ class Shape1D:
     follows = (True, True)
     #: the second stretch is the hoop stretch r/R (False: held at l0, no closure)
     has_hoop = True
+    #: a hollow shape: [inner, 1] with a free inner face (``geometry.inner_radius``)
+    hollow = False
 
-    def __init__(self, l0: float = 1.0):
+    def __init__(self, l0: float = 1.0, inner: float = 0.0):
         self.l0 = l0
+        #: the dry inner radius (0: the solid shape on [0, 1])
+        self.inner = inner
 
     @property
     def surface_to_volume(self) -> float:
+        """Reference area of the bath face over the dry volume (units of a)."""
         return float(self.dim)
+
+    def volume_ratio(self, r_bath, r_inner=0.0):
+        """Gel volume over dry volume when the bath face and the inner face (a hollow shape's)
+        sit at the current radii ``r_bath`` and ``r_inner``; the volume follows the bath face
+        alone for a solid shape."""
+        return self.homogeneous_J(r_bath)
+
+    def equilibrium(self, c, start: float):
+        """The final state where it is not the homogeneous one of :meth:`homogeneous_J` (a
+        dict: see :func:`gelswell.model.equilibrium.solve`; ``start``: the solid sphere's
+        root), or None."""
+        return None
 
     def principal(self, l1, l2):
         """The three principal stretches, in the order of :attr:`directions`."""
@@ -217,9 +234,10 @@ class Slab(Shape1D):
 SHAPES = {cls.name: cls for cls in (Sphere, Cylinder, Slab)}
 
 
-def shape(name: str, l0: float = 1.0) -> Shape1D:
-    """The description of the 1-D shape ``name`` at the prepared stretch ``l0``."""
-    return SHAPES[name](l0)
+def shape(name: str, l0: float = 1.0, inner: float = 0.0) -> Shape1D:
+    """The description of the 1-D shape ``name`` at the prepared stretch ``l0`` (and the dry
+    inner radius ``inner`` of a hollow shape)."""
+    return SHAPES[name](l0, inner)
 
 
 __all__ = ["Shape1D", "Sphere", "Cylinder", "Slab", "SHAPES", "shape",

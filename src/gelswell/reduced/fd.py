@@ -124,6 +124,8 @@ class ReducedProblem:
         self.size = self.kind.size
         self.bands = self.kind.bands
         self.shift = self.kind.shift
+        #: the unknowns updated linearly (a stress; None: every unknown is positive)
+        self.linear = self.kind.linear
         self.s2v = self.shape.surface_to_volume
         self.J0 = params.material.J0
 
@@ -167,7 +169,7 @@ class ReducedProblem:
         F, (_, l2, g, aux, _, _) = self._fluxes(J, L, Js)
         r = np.empty(x.shape, dtype=np.result_type(x, float))
         div = theta * (F[..., 1:] - F[..., :-1]) + (1 - theta) * (F_old[1:] - F_old[:-1])
-        r[..., k.j_rows] = (J - J_old) - self.s2v * dt / self.grid.w * div   # theta-method
+        r[..., k.j_rows] = (J - J_old) - k.dim * dt / self.grid.w * div   # theta-method
         k.closure(r, J, L, aux)
         r[..., -1] = g[..., -1] + k.surface_pressure(l2[..., -1])   # mu(1) = 0, sigma_1 = -P
         return r
@@ -233,9 +235,9 @@ class _NewtonFailure(Exception):
     pass
 
 
-def _update(x, dx, alpha, shift):
+def _update(x, dx, alpha, shift, linear=None):
     """x moved by alpha dx, with the Newton step taken in log(J - 1) and log(L) (``shift``:
-    1 at the J-like unknowns, 0 at L).
+    1 at the J-like unknowns, 0 at L), and plainly at the ``linear`` unknowns (a stress).
 
     The linearised step in ``y = log(J - 1)`` is ``dJ / (J - 1)`` (the same linear solve,
     columns rescaled), so ``J_new = 1 + (J - 1) exp(alpha dJ / (J - 1))``: ``J > 1`` and
@@ -243,14 +245,32 @@ def _update(x, dx, alpha, shift):
     the jump of J over orders of magnitude in ``J - 1`` at the front become mild.
     """
     base = x - shift
-    step = np.clip(alpha * dx / base, -_MAX_LOG_STEP, _MAX_LOG_STEP)
-    return base * np.exp(step) + shift
+    if linear is None:
+        step = np.clip(alpha * dx / base, -_MAX_LOG_STEP, _MAX_LOG_STEP)
+        return base * np.exp(step) + shift
+    with np.errstate(divide="ignore", invalid="ignore"):
+        step = np.clip(alpha * dx / base, -_MAX_LOG_STEP, _MAX_LOG_STEP)
+        out = base * np.exp(step) + shift
+    out[linear] = x[linear] + alpha * dx[linear]
+    return out
 
 
-def _extrapolate(x_prev, x, ratio, shift):
-    """Linear extrapolation in log(J - 1), log(L) by ``ratio`` of the last step (the guess)."""
+def _extrapolate(x_prev, x, ratio, shift, linear=None):
+    """Linear extrapolation in log(J - 1), log(L) (plain at the ``linear`` unknowns) by
+    ``ratio`` of the last step (the guess)."""
     a, b = x_prev - shift, x - shift
-    return b * np.exp(np.clip(ratio * np.log(b / a), -_MAX_LOG_STEP, _MAX_LOG_STEP)) + shift
+    if linear is None:
+        return b * np.exp(np.clip(ratio * np.log(b / a), -_MAX_LOG_STEP, _MAX_LOG_STEP)) + shift
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = b * np.exp(np.clip(ratio * np.log(b / a), -_MAX_LOG_STEP, _MAX_LOG_STEP)) + shift
+    out[linear] = x[linear] + ratio * (x[linear] - x_prev[linear])
+    return out
+
+
+def _positive(x, shift, linear=None) -> bool:
+    """Whether the log-updated unknowns of ``x`` lie in their domain (J > 1, L > 0)."""
+    base = x - shift
+    return bool(np.all(base > 0) if linear is None else np.all(base[~linear] > 0))
 
 
 def newton(prob: ReducedProblem, x, J_old, F_old, dt, theta, *, atol, xtol, max_it):
@@ -264,7 +284,8 @@ def newton(prob: ReducedProblem, x, J_old, F_old, dt, theta, *, atol, xtol, max_
     be the test: it has a round-off floor that grows with ``dt / cell volume`` (stiff rows
     of the small cells at large steps).
     """
-    shift = prob.shift
+    shift, linear = prob.shift, prob.linear
+    logs = slice(None) if linear is None else ~linear
     r = prob.residual(x, J_old, F_old, dt, theta)
     nr = float(np.max(np.abs(r)))
     if not math.isfinite(nr):
@@ -280,10 +301,11 @@ def newton(prob: ReducedProblem, x, J_old, F_old, dt, theta, *, atol, xtol, max_
             raise _NewtonFailure(f"singular Jacobian ({exc})") from None
         if not np.all(np.isfinite(dx)):
             raise _NewtonFailure("non-finite Newton update")
-        dy = float(np.max(np.abs(dx / (x - shift))))        # size of the step in log(J - 1), log(L)
+        # size of the step in log(J - 1), log(L) (a linear unknown is slaved to these)
+        dy = float(np.max(np.abs(dx[logs] / (x - shift)[logs])))
         alpha = 1.0
         for _ in range(8):
-            x_try = _update(x, dx, alpha, shift)
+            x_try = _update(x, dx, alpha, shift, linear)
             r_try = prob.residual(x_try, J_old, F_old, dt, theta)
             nr_try = float(np.max(np.abs(r_try)))
             if math.isfinite(nr_try):
@@ -373,8 +395,9 @@ class FdStepper:
         J_old = prob.split(x)[0].copy()
         guesses = [x]
         if o["predictor"] and self.x_prev is not None:
-            guesses.insert(0, _extrapolate(self.x_prev, x, dt / self.dt_prev, prob.shift))
-        if guess is not None and np.all(guess - prob.shift > 0):
+            guesses.insert(0, _extrapolate(self.x_prev, x, dt / self.dt_prev, prob.shift,
+                                           prob.linear))
+        if guess is not None and _positive(guess, prob.shift, prob.linear):
             guesses.insert(0, guess)      # the adaptive loop's predictor
         for i, guess in enumerate(guesses):
             try:
@@ -402,11 +425,12 @@ class FdStepper:
         relative to the field's size: its largest value in the two states, at least the
         final J (stepping.march_adaptive)."""
         if self._weights is None:
-            kind = self.prob.kind
-            w = np.repeat(kind.grid.w, kind.stride)
-            self._weights = np.append(w, w[-1])
+            self._weights = self.prob.kind.weights()
         out = 0.0
+        lin = self.prob.linear
         for sel in (self.prob.shift > 0, self.prob.shift == 0):
+            if lin is not None:
+                sel = sel & ~lin             # a stress unknown is slaved to J and L
             if np.any(sel):
                 w = self._weights[sel]
                 rms = math.sqrt(float(np.sum(w * est[sel] ** 2) / np.sum(w)))

@@ -47,22 +47,26 @@ RADIAL_BANDS = (3, 2)
 
 
 # ------------------------------------------------------------------ grid ----
-def radial_faces(n_points: int, grading: float = 1.0) -> np.ndarray:
-    """Cell faces on [0, 1]: ``rho = 1 - (1 - xi)^grading`` of a uniform ``xi`` (1 = uniform)."""
+def radial_faces(n_points: int, grading: float = 1.0, inner: float = 0.0) -> np.ndarray:
+    """Cell faces on [inner, 1]: ``rho = 1 - (1 - inner) (1 - xi)^grading`` of a uniform
+    ``xi`` (1 = uniform)."""
     xi = np.linspace(0.0, 1.0, n_points + 1)
     rf = 1.0 - (1.0 - xi) ** grading
     rf[0], rf[-1] = 0.0, 1.0
+    if inner:
+        rf = inner + (1.0 - inner) * rf
+        rf[0], rf[-1] = inner, 1.0
     return rf
 
 
 class FVGrid:
-    """Cell-centred grid of [0, 1] graded toward rho = 1, with the volume weights of a shape
-    of dimension ``dim`` (reference volume below rho = rho^dim)."""
+    """Cell-centred grid of [inner, 1] graded toward rho = 1, with the volume weights of a
+    shape of dimension ``dim`` (reference volume below rho = rho^dim)."""
 
-    def __init__(self, n_points: int, grading: float, dim: int):
+    def __init__(self, n_points: int, grading: float, dim: int, inner: float = 0.0):
         self.N = int(n_points)
         self.dim = dim
-        rf = radial_faces(self.N, grading)
+        rf = radial_faces(self.N, grading, inner)
         rc = 0.5 * (rf[:-1] + rf[1:])
         self.rf, self.rc = rf, rc
         self.w = rf[1:] ** dim - rf[:-1] ** dim               # dim int_cell x^(dim-1) dx
@@ -85,6 +89,8 @@ class FVShape:
 
     stride = 1                  # unknowns per cell
     bands = (1, 1)              # (lower, upper) bandwidths of the Jacobian
+    #: the unknowns Newton updates linearly (a stress), or None: all are positive
+    linear = None
 
     def __init__(self, shape: RadialShape, c: cl.Coefficients, grid: FVGrid, J0: float):
         self.desc = shape.desc
@@ -109,6 +115,11 @@ class FVShape:
     def split(self, x):
         """(J at the cell centres, L at the outer faces or None, J_s)."""
         raise NotImplementedError
+
+    def weights(self) -> np.ndarray:
+        """The reference volume each unknown stands for (the adaptive step's error norm)."""
+        w = np.repeat(self.grid.w, self.stride)
+        return np.append(w, w[-1])
 
     def nodes(self, J, L, Js):
         """(l1, l2, aux): the resolved and the second principal stretch at the N cell centres
@@ -208,8 +219,9 @@ def fv_shape(params, shape: RadialShape, c: cl.Coefficients, n_points: int,
         raise ParameterError(f"geometry.axial = {params.geometry.axial!r} is not allowed with "
                              "the fd solver: it solves the cylinder held at its prepared "
                              "axial stretch (plane strain).")
-    kind = RadialFV if shape.desc.has_hoop else SlabFV
-    return kind(shape, c, FVGrid(n_points, grading, shape.desc.dim), params.material.J0)
+    desc = shape.desc
+    kind = RadialFV if desc.has_hoop else SlabFV
+    return kind(shape, c, FVGrid(n_points, grading, desc.dim, desc.inner), params.material.J0)
 
 
 __all__ = ["FVGrid", "FVShape", "RadialFV", "SlabFV", "fv_shape", "radial_faces",
