@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 
 from gelswell.cli.common import add_param_args, params_from_args, print_table
-from gelswell.model import equilibrium
+from gelswell.model import equilibrium, shapes
 from gelswell.model.presets import PRESETS, preset
 
 
@@ -16,7 +16,10 @@ def cmd_equilibrium(args) -> int:
         d["preset"] = params.name
         print(json.dumps(d, indent=2))
         return 0
-    print(f"final homogeneous state of '{params.name}' ({params.geometry.shape}, membrane law: "
+    own = st.shape in shapes.SHAPES and shapes.SHAPES[st.shape].hollow
+    kind = ("final state (not homogeneous: stresses at the bath face, J the gel's volume "
+            "ratio)" if own and params.membrane.present else "final homogeneous state")
+    print(f"{kind} of '{params.name}' ({params.geometry.shape}, membrane law: "
           f"{params.membrane.law})")
     print_table(state_rows(st))
     return 0
