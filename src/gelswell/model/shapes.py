@@ -23,8 +23,19 @@ The FEM residual and post-processing (:mod:`gelswell.geometry.radial`), the FD s
 (:mod:`gelswell.reduced.fd_shapes`), the exact final state (:mod:`gelswell.model.equilibrium`)
 and the recorder read a shape from :data:`SHAPES` (the one registry) and switch on nothing
 else: a new 1-D shape is one class here.
+
+The hollow shapes (:class:`Hollow`: the shell and the tube) are the sphere and the cylinder
+on [inner, 1] with a free, impermeable inner face (``fixed = None``); their volume counts the
+faces' radii, and their final state in a membrane is not homogeneous (:meth:`Hollow.equilibrium`
+shoots on the inner face's hoop stretch).
 """
 from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from . import constitutive as cl
 from . import membrane
@@ -230,8 +241,130 @@ class Slab(Shape1D):
                 "(uncreased) branch."]
 
 
+class Hollow:
+    """The hollow version of a shape with a hoop stretch (mixed in before it): the shape on
+    [inner, 1] with the inner face impermeable and free of traction (no u fixed), the outer
+    face the bath (and the membrane).
+
+    Its free final state is the solid shape's (homogeneous, stress free).  In a membrane it
+    is not homogeneous: the outer pressure is carried by a hoop stress that grows toward the
+    inner face (the Lame problem of the swollen gel), so :meth:`equilibrium` solves the
+    radial equilibrium at mu = 0 as a boundary value problem, by shooting on the inner face's
+    hoop stretch.
+    """
+
+    hollow = True
+    fixed = None
+    #: the solid shape whose root starts the shooting
+    solid = ""
+
+    def __init__(self, l0: float = 1.0, inner: float = 0.0):
+        super().__init__(l0, inner)
+        self.boundaries = {"bath": 1.0, "inner": inner}
+
+    @property
+    def surface_to_volume(self) -> float:
+        return self.dim / (1.0 - self.inner**self.dim)
+
+    def volume_ratio(self, r_bath, r_inner=0.0):
+        """(V(r_bath) - V(r_inner)) / dry volume, V(r) = homogeneous_J(r) the current volume
+        below the current radius r (per dry volume of the solid shape)."""
+        return ((self.homogeneous_J(r_bath) - self.homogeneous_J(r_inner))
+                / (1.0 - self.inner**self.dim))
+
+    # ---- the final state at mu = 0: sigma_1 = g(l1, l2) = mu_mix(J) + n (l1^2 - 1)/J ----
+    def _g(self, l1, l2, c):
+        J = self.J(l1, l2)
+        return cl.mu_mix(J, c) + c.n * (l1**2 - 1) / J
+
+    def _rhs(self, rho, y, c):
+        """d(l2, l1)/d rho: l2' = (l1 - l2)/rho from r = l2 rho, r' = l1; l1' from
+        d sigma_1/d rho = -rate with sigma_1 = g(l1, l2) (its partial derivatives by complex
+        step: exact to round-off)."""
+        l2, l1 = y
+        h = 1e-30
+        g1 = np.imag(self._g(l1 + 1j * h, l2, c)) / h
+        g2 = np.imag(self._g(l1, l2 + 1j * h, c)) / h
+        dl2 = (l1 - l2) / rho
+        return [dl2, (-self.rate(l1, l2, rho, c) - g2 * dl2) / g1]
+
+    def _radial_of(self, l2, c):
+        """l1 with sigma_1 = g(l1, l2) = 0 (the free inner face), the smallest root."""
+        lo = (1.0 + 1e-12) / self.J(1.0, l2)      # J = 1 there (J is linear in l1)
+        grid = lo * np.geomspace(1.0, 1e4, 400)
+        with np.errstate(all="ignore"):
+            vals = self._g(grid, l2, c)
+        k = np.nonzero((vals[:-1] < 0) & (vals[1:] >= 0))[0]
+        if k.size == 0:
+            return None
+        return brentq(self._g, grid[k[0]], grid[k[0] + 1], args=(l2, c), xtol=1e-15,
+                      rtol=1e-15)
+
+    def shoot(self, a, c):
+        """(residual at the bath face in kT, l2(1), l1(1)) for the inner hoop stretch ``a``;
+        the residual is sigma_1(1) + P_m(l2(1)), zero at equilibrium (nan: no solution)."""
+        nan = (float("nan"),) * 3
+        l1 = self._radial_of(a, c)
+        if l1 is None:
+            return nan
+        with np.errstate(all="ignore"):
+            sol = solve_ivp(self._rhs, (self.inner, 1.0), [a, l1], method="DOP853",
+                            rtol=1e-13, atol=1e-15, args=(c,))
+        if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
+            return nan
+        l2s, l1s = sol.y[:, -1]
+        return float(self._g(l1s, l2s, c) + self.membrane_pressure(l2s, c)), l2s, l1s
+
+    def equilibrium(self, c, start: float):
+        """The final state: the inner hoop stretch ``a`` whose free inner face
+        (sigma_1 = 0) carries the equilibrium to sigma_1(1) = -P_m at the bath face,
+        bracketed outward from ``start`` (the solid shape's root) and found by Brent's
+        method.  Returns stretch (of the bath face), J (the gel's volume ratio), J_surface,
+        l1_surface, inner_stretch and the residual with its scale (kT)."""
+        lam = start
+        f0 = self.shoot(lam, c)[0]
+        a = lam
+        if f0 != 0.0:
+            step, lo, hi = 1e-3, lam, lam
+            for _ in range(60):
+                trial = lam * (1 + step) if f0 < 0 else lam / (1 + step)
+                ft = self.shoot(trial, c)[0]
+                if math.isnan(ft):
+                    step *= 0.5
+                    continue
+                if (ft > 0) == (f0 < 0) or ft == 0.0:
+                    lo, hi = sorted((lam, trial))
+                    break
+                step *= 2
+            else:
+                raise ValueError(f"no bracket of the {self.name}'s inner stretch")
+            a = brentq(lambda x: self.shoot(x, c)[0], lo, hi, xtol=1e-15, rtol=1e-15)
+        res, l2s, l1s = self.shoot(a, c)
+        Js = self.J(l1s, l2s)
+        scale = (abs(float(cl.mu_mix(Js, c))) + abs(c.n * (l1s**2 - 1) / Js)
+                 + abs(float(self.membrane_pressure(l2s, c))))
+        return {"stretch": float(l2s), "J": float(self.volume_ratio(l2s, a * self.inner)),
+                "J_surface": float(Js), "l1_surface": float(l1s), "inner_stretch": float(a),
+                "residual": res, "scale": scale}
+
+
+class HollowSphere(Hollow, Sphere):
+    """A spherical shell of dry radii ``inner`` and 1 (``geometry.inner_radius``)."""
+
+    name = "hollow-sphere"
+    solid = "sphere"
+
+
+class HollowCylinder(Hollow, Cylinder):
+    """A long tube of dry radii ``inner`` and 1 in plane strain at its prepared axial stretch
+    (``geometry.inner_radius``)."""
+
+    name = "hollow-cylinder"
+    solid = "cylinder"
+
+
 #: the one registry of the 1-D shapes: ``geometry.shape`` -> description
-SHAPES = {cls.name: cls for cls in (Sphere, Cylinder, Slab)}
+SHAPES = {cls.name: cls for cls in (Sphere, Cylinder, Slab, HollowSphere, HollowCylinder)}
 
 
 def shape(name: str, l0: float = 1.0, inner: float = 0.0) -> Shape1D:
@@ -240,5 +373,5 @@ def shape(name: str, l0: float = 1.0, inner: float = 0.0) -> Shape1D:
     return SHAPES[name](l0, inner)
 
 
-__all__ = ["Shape1D", "Sphere", "Cylinder", "Slab", "SHAPES", "shape",
+__all__ = ["Shape1D", "Sphere", "Cylinder", "Slab", "Hollow", "HollowSphere", "HollowCylinder", "SHAPES", "shape",
            "CREASE_SWELLING_RATIO"]

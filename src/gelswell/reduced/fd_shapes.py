@@ -189,6 +189,83 @@ class RadialFV(FVShape):
         return self.desc.hoop_of_volume(L_s), float(x[2 * self.grid.N]), L_s - self.J0
 
 
+class HollowFV(RadialFV):
+    """A hollow shape (the spherical shell on [inner, 1]): RadialFV with a free, impermeable
+    inner face.  Its radius is free, so the volume below a face counts the cavity,
+    ``V = Lin inner^d + int_inner^rho d x^(d-1) J dx`` with ``Lin`` the volume ratio at the
+    inner face (lt^3 there), and the inner face's traction ``sigma_1 = 0`` is a condition on
+    the equilibrium across the whole shell.  It is kept banded by carrying the normal stress
+    ``s_i = sigma_1 / n`` at the outer face of each cell:
+
+        (s_i - s_{i-1}) / h_i + rate(centre of i) / n = 0,   s_{-1} = 0 (inner face),
+        s_{N-1} + P_m(lt(1)) / n = 0 (bath face),
+
+    the midpoint rule of ``d sigma_1/d rho = -rate`` (second order).  Unknowns
+    ``x = [Lin, (J_i, L_i, s_i) per cell, J_s]``; rows: the stress of cell 0, then per cell
+    its balance, its closure and the stress of the next cell (the last cell: the bath
+    traction), then the surface equation; bands (5, 3).  Newton updates the ``s_i``
+    linearly, the rest in logs."""
+
+    stride = 3
+    bands = (5, 3)
+
+    def __init__(self, shape, c, grid, J0):
+        super().__init__(shape, c, grid, J0)
+        N = grid.N
+        self.size = 3 * N + 2
+        self.j_rows = slice(1, 3 * N, 3)
+        self.shift = np.zeros(self.size)
+        self.shift[self.j_rows] = 1.0
+        self.shift[-1] = 1.0
+        self.linear = np.zeros(self.size, dtype=bool)
+        self.linear[3:3 * N + 1:3] = True
+        self._L = np.concatenate([[0], np.arange(2, 3 * N, 3)])   # Lin, L_0 .. L_{N-1}
+        self.h = grid.rf[1:] - grid.rf[:-1]
+
+    def initial_state(self) -> np.ndarray:
+        x = np.full(self.size, self.J0)
+        x[self.linear] = 0.0                      # stress free
+        return x
+
+    def split(self, x):
+        N = self.grid.N
+        return x[..., 1:3 * N:3], (x[..., self._L], x[..., 3:3 * N + 1:3]), x[..., 3 * N + 1]
+
+    def weights(self) -> np.ndarray:
+        w = self.grid.w
+        return np.concatenate([w[:1], np.repeat(w, 3), w[-1:]])
+
+    def nodes(self, J, L, Js):
+        gr, d = self.grid, self.desc
+        Lf, s = L
+        V, Vin = Lf[..., 1:] * gr.rfd[1:], Lf[..., :-1] * gr.rfd[:-1]
+        lt_c = d.hoop_of_volume((Vin + J * gr.dcd) / gr.rcd)
+        lt_s = d.hoop_of_volume(Lf[..., -1:])
+        Jall = np.concatenate([J, Js[..., None]], axis=-1)
+        lt = np.concatenate([lt_c, lt_s], axis=-1)
+        l1 = d.resolved(Jall, lt)
+        return l1, lt, (V, Vin, s, l1, lt)
+
+    def faces(self, J_f, L):
+        lt_f = self.desc.hoop_of_volume(L[0][..., 1:-1])
+        return self.desc.resolved(J_f, lt_f), lt_f
+
+    def closure(self, r, J, L, aux) -> None:
+        V, Vin, s, l1, lt = aux
+        N, n = self.grid.N, self.n
+        r[..., 2:3 * N:3] = (V - Vin) / self.grid.w - J
+        rate = self.rate(l1[..., :-1], lt[..., :-1], self.grid.rc)
+        s_in = np.concatenate([np.zeros_like(s[..., :1]), s[..., :-1]], axis=-1)
+        r[..., 0:3 * N:3] = (s - s_in) / self.h + rate / n
+        r[..., 3 * N] = s[..., -1] + self.surface_pressure(lt[..., -1]) / n
+
+    def bath(self, x):
+        N, d = self.grid.N, self.desc
+        lam = d.hoop_of_volume(float(x[3 * N - 1]))
+        r_in = d.hoop_of_volume(float(x[0])) * d.inner
+        return lam, float(x[3 * N + 1]), float(d.volume_ratio(lam, r_in)) - self.J0
+
+
 class SlabFV(FVShape):
     """No closure: lz = J / l0^2 pointwise, sigma_zz = 0 everywhere; the thickness ratio is
     the cell sum of lz (exact for cell averages)."""
@@ -220,9 +297,9 @@ def fv_shape(params, shape: RadialShape, c: cl.Coefficients, n_points: int,
                              "the fd solver: it solves the cylinder held at its prepared "
                              "axial stretch (plane strain).")
     desc = shape.desc
-    kind = RadialFV if desc.has_hoop else SlabFV
+    kind = HollowFV if desc.fixed is None else RadialFV if desc.has_hoop else SlabFV
     return kind(shape, c, FVGrid(n_points, grading, desc.dim, desc.inner), params.material.J0)
 
 
-__all__ = ["FVGrid", "FVShape", "RadialFV", "SlabFV", "fv_shape", "radial_faces",
+__all__ = ["FVGrid", "FVShape", "RadialFV", "HollowFV", "SlabFV", "fv_shape", "radial_faces",
            "RADIAL_BANDS"]
