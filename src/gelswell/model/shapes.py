@@ -373,5 +373,5 @@ def shape(name: str, l0: float = 1.0, inner: float = 0.0) -> Shape1D:
     return SHAPES[name](l0, inner)
 
 
-__all__ = ["Shape1D", "Sphere", "Cylinder", "Slab", "Hollow", "HollowSphere", "HollowCylinder", "SHAPES", "shape",
-           "CREASE_SWELLING_RATIO"]
+__all__ = ["Shape1D", "Sphere", "Cylinder", "Slab", "Hollow", "HollowSphere", "HollowCylinder",
+           "SHAPES", "shape", "CREASE_SWELLING_RATIO"]
