@@ -164,7 +164,7 @@ class FixedStress:
         F = geom.F(u)
         J = ufl.det(F)
         K = cl.dmu_mix_dJ(J, c)
-        n_eff = c.n * J ** (-4.0 / 3.0)
+        n_eff = c.network.shear(ufl.inner(F, F), J, c) * J ** (-4.0 / 3.0)
         kappa = 1.0 / (n_eff + K)
         cap = self.beta * n_eff
         gamma = ufl.max_value(ufl.min_value(K, cap), 0.0)

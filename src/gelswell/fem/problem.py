@@ -38,7 +38,7 @@ def constants(msh, params: Parameters) -> cl.Coefficients:
                            beta=K(c.beta), delta=K(c.delta), g_m=K(c.g_m),
                            h_over_a=K(c.h_over_a), law=c.law,
                            log_floor=params.numerics.log_floor, permeability=c.permeability,
-                           mixing=c.mixing)
+                           mixing=c.mixing, network=c.network)
 
 
 def surface_cell(n_cells: int, grading: float) -> float:
@@ -126,7 +126,7 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
         # p = mu - mu_mix(J) holds weakly (the Taylor-Hood pair of incompressible elasticity)
         p, r = fields[2], tests[2]
         FinvT = ufl.inv(F).T
-        s = c.n * (F - FinvT) - p * J * FinvT
+        s = c.network.nominal(F, c) - p * J * FinvT
         R_pres = (p - cl.pore_pressure(J, mu, c)) * r * wgt * dx
     else:
         s = cl.nominal_stress(F, mu, c)

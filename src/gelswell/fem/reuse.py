@@ -40,7 +40,7 @@ def key(params: Parameters) -> tuple | None:
         return None
     num, m = params.numerics, params.material
     return (params.geometry, m.J0, m.stress_unit, params.membrane.law, m.permeability,
-            m.mixing, num.n_elements,
+            m.mixing, m.network, num.n_elements,
             num.grading, num.degree_u, num.degree_mu, num.quadrature_degree, num.log_floor)
 
 

@@ -129,7 +129,7 @@ class RadialShape:
         for d, li in zip(self.directions, lam):
             if f"stretch_{d}" in out:
                 continue
-            se = c.n * (li**2 - 1) / J
+            se = cl.principal_effective(li, lam, J, c)
             out[f"stretch_{d}"] = li
             out[f"sigma_eff_{d}_Pa"] = se * unit
             out[f"sigma_{d}_Pa"] = (se - p) * unit

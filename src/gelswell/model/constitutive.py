@@ -41,6 +41,8 @@ class Coefficients:
     permeability: laws.Permeability = laws.get("paper")
     #: chi(J) (:mod:`gelswell.model.laws`; ``material.mixing``)
     mixing: laws.Mixing = laws.get("paper", "mixing")
+    #: W_net(I1, J) (:mod:`gelswell.model.laws`; ``material.network``)
+    network: laws.Network = laws.get("neo-hookean", "network")
 
     @classmethod
     def from_parameters(cls, params) -> "Coefficients":
@@ -48,7 +50,8 @@ class Coefficients:
         return cls(n=params.n, alpha=m.alpha, chi0=m.chi0, chi1=m.chi1, beta=m.beta,
                    delta=m.delta, g_m=params.g_m, h_over_a=params.h_over_a,
                    law=params.membrane.law, permeability=laws.get(m.permeability),
-                   mixing=laws.get(m.mixing, "mixing"))
+                   mixing=laws.get(m.mixing, "mixing"),
+                   network=laws.get(m.network, "network"))
 
 
 # ------------------------------------------------------------- mixing ----
@@ -89,11 +92,12 @@ def dmu_mix_dJ(J, c: Coefficients):
 
 # ---------------------------------------------------- tensor form (any geometry) ----
 def W_hat(F, mu, c: Coefficients):
-    """Legendre-transformed energy W^(F, mu) = n/2 (I1 - 3 - 2 ln J) + W_mix(J) - mu (J - 1)."""
+    """Legendre-transformed energy W^(F, mu) = W_net(I1, J) + W_mix(J) - mu (J - 1)
+    (the neo-Hookean network: W_net = n/2 (I1 - 3 - 2 ln J))."""
     o = ops(F, mu)
     J = o.det(F)
     I1 = o.inner(F, F)
-    return c.n / 2 * (I1 - 3 - 2 * o.ln(J)) + W_mix(J, c) - mu * (J - 1)
+    return c.network.energy(I1, J, c) + W_mix(J, c) - mu * (J - 1)
 
 
 def pore_pressure(J, mu, c: Coefficients):
@@ -102,18 +106,22 @@ def pore_pressure(J, mu, c: Coefficients):
 
 
 def nominal_stress(F, mu, c: Coefficients):
-    """s = dW^/dF = n (F - F^-T) - p J F^-T."""
+    """s = dW^/dF = dW_net/dF - p J F^-T (neo-Hookean: n (F - F^-T) - p J F^-T)."""
     o = ops(F, mu)
     J = o.det(F)
     FinvT = o.transpose(o.inv(F))
-    return c.n * (F - FinvT) - pore_pressure(J, mu, c) * J * FinvT
+    return c.network.nominal(F, c) - pore_pressure(J, mu, c) * J * FinvT
 
 
 def effective_stress(F, c: Coefficients):
-    """Elastic (effective) true stress sigma' = n (F F^T - I) / J."""
-    o = ops(F)
-    J = o.det(F)
-    return c.n * (o.dot(F, o.transpose(F)) - o.identity(F)) / J
+    """Elastic (effective) true stress sigma' (neo-Hookean: n (F F^T - I) / J)."""
+    return c.network.tensor(F, c)
+
+
+def principal_effective(li, stretches, J, c: Coefficients):
+    """The principal effective true stress along ``li``, one of the principal ``stretches``
+    (neo-Hookean: n (li^2 - 1)/J)."""
+    return c.network.principal(li, stretches, J, c)
 
 
 def true_stress(F, mu, c: Coefficients):
@@ -146,18 +154,19 @@ def mobility(F, c: Coefficients):
 
 # ------------------------------------------------------ radial formulas ----
 def radial_nominal_stresses(lam_r, lam_t, mu, c: Coefficients):
-    """(s_r, s_t) for F = diag(lam_r, lam_t, lam_t) (docs/model.md section 3)."""
+    """(s_r, s_t) for F = diag(lam_r, lam_t, lam_t) (docs/model.md section 3): J sigma_i /
+    lambda_i (neo-Hookean: n (lambda_i - 1/lambda_i) - p J / lambda_i)."""
     J = lam_r * lam_t**2
     p = pore_pressure(J, mu, c)
-    s_r = c.n * (lam_r - 1 / lam_r) - p * lam_t**2
-    s_t = c.n * (lam_t - 1 / lam_t) - p * lam_r * lam_t
-    return s_r, s_t
+    e_r, e_t = radial_effective_stresses(lam_r, lam_t, c)
+    return J * e_r / lam_r - p * lam_t**2, J * e_t / lam_t - p * lam_r * lam_t
 
 
 def radial_effective_stresses(lam_r, lam_t, c: Coefficients):
-    """(sigma'_r, sigma'_t) = n (lambda_i^2 - 1)/J."""
+    """(sigma'_r, sigma'_t) (neo-Hookean: n (lambda_i^2 - 1)/J)."""
     J = lam_r * lam_t**2
-    return c.n * (lam_r**2 - 1) / J, c.n * (lam_t**2 - 1) / J
+    st = (lam_r, lam_t, lam_t)
+    return principal_effective(lam_r, st, J, c), principal_effective(lam_t, st, J, c)
 
 
 def radial_mobility(lam_r, lam_t, c: Coefficients):
@@ -167,7 +176,7 @@ def radial_mobility(lam_r, lam_t, c: Coefficients):
 
 
 def initial_chemical_potential(J0, c: Coefficients):
-    """Stress-free uniform state J0: mu0 = mu_mix(J0) + n (lambda0^2 - 1)/J0
-    (docs/model.md section 4)."""
+    """Stress-free uniform state J0: mu0 = mu_mix(J0) + sigma'(lambda0) (neo-Hookean:
+    n (lambda0^2 - 1)/J0; docs/model.md section 4)."""
     lam0 = J0 ** (1.0 / 3.0)
-    return mu_mix(J0, c) + c.n * (lam0**2 - 1) / J0
+    return mu_mix(J0, c) + principal_effective(lam0, (lam0,) * 3, J0, c)

@@ -84,12 +84,18 @@ def membrane_pressure(lam, c: cl.Coefficients, shape: str = "sphere", l0: float 
     return _desc(shape, l0).membrane_pressure(lam, c)
 
 
+def _effective(d, l1, l2, J, c: cl.Coefficients, along=None):
+    """The effective true stress along ``along`` (default: the resolved stretch ``l1``) of the
+    shape ``d`` at the stretches (l1, l2) (neo-Hookean: n (along^2 - 1)/J)."""
+    return cl.principal_effective(l1 if along is None else along, d.principal(l1, l2), J, c)
+
+
 def residual(lam, c: cl.Coefficients, shape: str = "sphere", l0: float = 1.0):
     """mu at the bath face of the homogeneous state of stretch lam (in kT); zero at
     equilibrium."""
     d = _desc(shape, l0)
     J = d.homogeneous_J(lam)
-    return cl.mu_mix(J, c) + c.n * (lam**2 - 1) / J + d.membrane_pressure(lam, c)
+    return cl.mu_mix(J, c) + _effective(d, lam, lam, J, c) + d.membrane_pressure(lam, c)
 
 
 def residual_dlam(lam, c: cl.Coefficients, shape: str = "sphere", l0: float = 1.0):
@@ -161,7 +167,7 @@ def _solve_own(params: Parameters, c: cl.Coefficients, desc) -> EquilibriumState
         stretch=lam, J=J, fluid_fraction=1.0 - 1.0 / J, polymer_fraction=1.0 / J,
         surface_stress_Pa=-P_m * unit + 0.0, membrane_pressure_Pa=P_m * unit,
         pore_pressure_Pa=-mix * unit, osmotic_pressure_Pa=mix * unit,
-        effective_stress_Pa=float(c.n * (l1s**2 - 1) / Js) * unit,
+        effective_stress_Pa=float(_effective(desc, l1s, lam, Js, c)) * unit,
         D_inf_m2_s=params.material.D0 * float(cl.permeability_unshifted(J, c)),
         residual=st["residual"], chi=float(cl.chi(J, c)), shape=desc.name,
         held_stress_Pa=0.0, relative_residual=rel)
@@ -179,7 +185,9 @@ def _solve(params: Parameters) -> EquilibriumState:
     P_m = float(membrane_pressure(lam, c, shape, l0))
     mix = float(cl.mu_mix(J, c))
     res = float(residual(lam, c, shape, l0))
-    scale = abs(mix) + abs(float(c.n * (lam**2 - 1) / J)) + abs(P_m)
+    d = _desc(shape, l0)
+    eff = float(_effective(d, lam, lam, J, c))
+    scale = abs(mix) + abs(eff) + abs(P_m)
     rel = abs(res) / scale if scale > 0 else abs(res)
     if not rel <= RESIDUAL_RTOL:
         raise EquilibriumError(
@@ -197,11 +205,11 @@ def _solve(params: Parameters) -> EquilibriumState:
         membrane_pressure_Pa=P_m * unit,
         pore_pressure_Pa=-mix * unit,
         osmotic_pressure_Pa=mix * unit,
-        effective_stress_Pa=float(c.n * (lam**2 - 1) / J) * unit,
+        effective_stress_Pa=eff * unit,
         D_inf_m2_s=params.material.D0 * float(cl.permeability_unshifted(J, c)),
         residual=res,
         chi=float(cl.chi(J, c)),
         shape=shape,
-        held_stress_Pa=float(c.n * (held**2 - 1) / J + mix) * unit + 0.0,
+        held_stress_Pa=float(_effective(d, lam, lam, J, c, held) + mix) * unit + 0.0,
         relative_residual=rel,
     )

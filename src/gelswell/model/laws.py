@@ -1,5 +1,6 @@
 """Laws as objects, chosen by name in the parameters (``material.permeability``,
-``material.mixing``, ``membrane.law``), with a registry a user adds their own to from Python.
+``material.mixing``, ``material.network``, ``membrane.law``), with a registry a user adds
+their own to from Python.
 
 A permeability law is :class:`Permeability`: ``law(J, c)`` is ``D(J)/D0``, the
 deformation-dependent factor of the Darcy mobility ``M = D0 (D(J)/D0) (J - 1) C^-1``
@@ -102,6 +103,104 @@ class Mixing:
 
     def __repr__(self) -> str:
         return f"<mixing law {self.name!r}>"
+
+
+class Network:
+    """The elastic energy of the polymer network per dry volume (``material.network``;
+    docs/model.md section 3), isotropic, as a function ``W(I1, J)`` of ``I1 = tr(F^T F)`` and
+    ``J = det F`` (kT/Omega units; ``c.n = N Omega`` is the neo-Hookean modulus).
+    Subclasses set ``name`` and define :meth:`energy` and its two derivatives, through
+    :meth:`shear` ``= 2 dW/dI1`` and :meth:`volumetric` ``= dW/dJ`` (NumPy, complex and UFL
+    values: arithmetic, powers and ``ops``); every stress follows from those two:
+
+    * nominal (first Piola-Kirchhoff) effective stress ``dW/dF = G F + J W_J F^-T``
+      (``G`` = shear, ``W_J`` = volumetric), the FEM's residual;
+    * principal true effective stresses ``sigma'_i = G l_i^2/J + W_J``, their differences
+      ``sigma'_1 - sigma'_2 = G (l_1^2 - l_2^2)/J`` (the 1-D equilibrium rates), the FD
+      solver, the exact roots and the profiles.
+
+    ``tests/test_laws.py`` checks the derivatives against the energy (complex step) and runs
+    a law of a user's on both solvers."""
+
+    name = ""
+
+    def energy(self, I1, J, c):
+        raise NotImplementedError
+
+    def shear(self, I1, J, c):
+        """2 dW/dI1 (n for the neo-Hookean network)."""
+        raise NotImplementedError
+
+    def volumetric(self, I1, J, c):
+        """dW/dJ (-n/J for the neo-Hookean network)."""
+        raise NotImplementedError
+
+    def nominal(self, F, c):
+        """The effective nominal stress dW/dF = G F + J W_J F^-T (a 3x3 tensor)."""
+        o = ops(F)
+        J, I1 = o.det(F), o.inner(F, F)
+        return self.shear(I1, J, c) * F + J * self.volumetric(I1, J, c) * o.transpose(o.inv(F))
+
+    def tensor(self, F, c):
+        """The effective true stress sigma' = (G F F^T + J W_J I)/J."""
+        o = ops(F)
+        J, I1 = o.det(F), o.inner(F, F)
+        return (self.shear(I1, J, c) * o.dot(F, o.transpose(F))
+                + J * self.volumetric(I1, J, c) * o.identity(F)) / J
+
+    def principal(self, li, stretches, J, c):
+        """The principal true effective stress along the stretch ``li``, one of
+        ``stretches`` (all three), at the swelling ratio ``J``."""
+        I1 = sum(x**2 for x in stretches)
+        return self.shear(I1, J, c) * li**2 / J + self.volumetric(I1, J, c)
+
+    def modulus(self, stretches, J, c):
+        """G = 2 dW/dI1 at the principal ``stretches``: sigma'_1 - sigma'_2 =
+        G (l_1^2 - l_2^2)/J."""
+        return self.shear(sum(x**2 for x in stretches), J, c)
+
+    def isotropic_dlam(self, lam, c):
+        """d/d lam of sigma'(lam, lam, lam) in closed form, or None (then the exact root's
+        Newton polish takes a complex step)."""
+        return None
+
+    def __repr__(self) -> str:
+        return f"<network law {self.name!r}>"
+
+
+class NeoHookean(Network):
+    """``W = n/2 (I1 - 3 - 2 ln J)`` (the paper's, Hong et al. 2008): ``G = n``,
+    ``W_J = -n/J``, so ``sigma'_i = n (l_i^2 - 1)/J`` and ``dW/dF = n (F - F^-T)``.  Its
+    stresses are written in those closed forms, which tests/test_laws.py checks against the
+    base class's derivation from the energy."""
+
+    name = "neo-hookean"
+
+    def energy(self, I1, J, c):
+        return c.n / 2 * (I1 - 3 - 2 * ops(J).ln(J))
+
+    def shear(self, I1, J, c):
+        return c.n
+
+    def volumetric(self, I1, J, c):
+        return -c.n / J
+
+    def nominal(self, F, c):
+        o = ops(F)
+        return c.n * (F - o.transpose(o.inv(F)))
+
+    def tensor(self, F, c):
+        o = ops(F)
+        return c.n * (o.dot(F, o.transpose(F)) - o.identity(F)) / o.det(F)
+
+    def principal(self, li, stretches, J, c):
+        return c.n * (li**2 - 1) / J
+
+    def modulus(self, stretches, J, c):
+        return c.n
+
+    def isotropic_dlam(self, lam, c):
+        return c.n * (-lam**-2 + 3 * lam**-4)     # of n (lam^2 - 1)/lam^3
 
 
 class PaperMixing(Mixing):
@@ -242,18 +341,20 @@ class ThinShell(MembraneLaw):
 _REGISTRY: dict[str, dict[str, object]] = {
     "permeability": {"paper": PaperPermeability()},
     "mixing": {"paper": PaperMixing()},
+    "network": {"neo-hookean": NeoHookean()},
     "membrane": {law.name: law for law in (NoMembrane(), PaperMembrane(), ThinShell())},
 }
-_BASES = {"permeability": Permeability, "mixing": Mixing, "membrane": MembraneLaw}
+_BASES = {"permeability": Permeability, "mixing": Mixing, "network": Network,
+          "membrane": MembraneLaw}
 #: the parameter each kind of law is chosen by
 _KEYS = {"permeability": "material.permeability", "mixing": "material.mixing",
-         "membrane": "membrane.law"}
+         "network": "material.network", "membrane": "membrane.law"}
 
 
 def register(law, kind: str = "permeability") -> None:
     """Make ``law`` (an instance of :class:`Permeability`, or of :class:`Mixing` with
-    ``kind="mixing"``, or of :class:`MembraneLaw` with ``kind="membrane"``) choosable by its
-    ``name``.  A name
+    ``kind="mixing"``, of :class:`Network` with ``kind="network"``, or of
+    :class:`MembraneLaw` with ``kind="membrane"``) choosable by its ``name``.  A name
     taken by another law is refused (the FEM keeps the forms a law was compiled into)."""
     base = _BASES[kind]
     if not isinstance(law, base) or not isinstance(law.name, str) or not law.name:
@@ -293,5 +394,6 @@ def get(name: str, kind: str = "permeability"):
                          "gelswell.model.laws.register, or module:attribute.")
 
 
-__all__ = ["Permeability", "PaperPermeability", "Mixing", "PaperMixing", "MembraneLaw",
+__all__ = ["Permeability", "PaperPermeability", "Mixing", "PaperMixing", "Network",
+           "NeoHookean", "MembraneLaw",
            "NoMembrane", "PaperMembrane", "ThinShell", "register", "names", "get", "ops"]

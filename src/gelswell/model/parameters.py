@@ -66,6 +66,7 @@ class Material:
     delta: float = 0.1          # start-up shift of the permeability, paper section 2.8
     permeability: str = "paper"  # the law D(J)/D0 by name (gelswell.model.laws)
     mixing: str = "paper"        # the law chi(J) by name (gelswell.model.laws)
+    network: str = "neo-hookean"  # the network's energy W(I1, J) by name (gelswell.model.laws)
 
     def __post_init__(self) -> None:
         for name in ("T", "Omega", "N", "alpha", "D0"):
@@ -75,7 +76,7 @@ class Material:
         for name in ("beta", "delta"):
             _non_negative(f"material.{name}", getattr(self, name))
         _finite("material.J0", self.J0)
-        for kind in ("permeability", "mixing"):
+        for kind in ("permeability", "mixing", "network"):
             name = getattr(self, kind)
             if not isinstance(name, str):
                 raise ParameterError(f"material.{kind} = {name!r} is not allowed: it is the "

@@ -145,7 +145,8 @@ class Sphere(Shape1D):
     def rate(self, l1, l2, rho, c):
         """d sigma_r/dr + 2 (sigma_r - sigma_t)/r = 0 with dr = lambda_r drho, r = lambda_t rho:
         -d sigma_r/drho = 2 n (lambda_r^2 - lambda_t^2) / (lambda_t^3 rho)."""
-        return 2 * c.n * (l1**2 - l2**2) / (l2**3 * rho)
+        G = c.network.modulus(self.principal(l1, l2), self.J(l1, l2), c)   # n: neo-Hookean
+        return 2 * G * (l1**2 - l2**2) / (l2**3 * rho)
 
     def mobility(self, l1, l2, J, c):
         return cl.radial_mobility(l1, l2, c)   # (D/D0)(J - 1) lt^4/J^2, J = lr lt^2
@@ -168,8 +169,10 @@ class Sphere(Shape1D):
         return lam**2 * membrane.pressure(lam, c)
 
     def residual_dlam(self, lam, c):
-        return (cl.dmu_mix_dJ(lam**3, c) * 3 * lam**2 + c.n * (-lam**-2 + 3 * lam**-4)
-                + membrane.pressure_dlam(lam, c))
+        dnet = c.network.isotropic_dlam(lam, c)
+        if dnet is None:
+            return None
+        return cl.dmu_mix_dJ(lam**3, c) * 3 * lam**2 + dnet + membrane.pressure_dlam(lam, c)
 
 
 class Cylinder(Shape1D):
@@ -184,7 +187,8 @@ class Cylinder(Shape1D):
     def rate(self, l1, l2, rho, c):
         """d sigma_r/dr + (sigma_r - sigma_t)/r = 0 with dr = lambda_r drho, r = lambda_t rho:
         -d sigma_r/drho = n (lambda_r^2 - lambda_t^2) / (l0 lambda_t^2 rho)."""
-        return c.n * (l1**2 - l2**2) / (self.l0 * l2**2 * rho)
+        G = c.network.modulus(self.principal(l1, l2), self.J(l1, l2), c)   # n: neo-Hookean
+        return G * (l1**2 - l2**2) / (self.l0 * l2**2 * rho)
 
     def homogeneous_J(self, lam):
         return self.l0 * lam**2
@@ -275,7 +279,7 @@ class Hollow:
     # ---- the final state at mu = 0: sigma_1 = g(l1, l2) = mu_mix(J) + n (l1^2 - 1)/J ----
     def _g(self, l1, l2, c):
         J = self.J(l1, l2)
-        return cl.mu_mix(J, c) + c.n * (l1**2 - 1) / J
+        return cl.mu_mix(J, c) + cl.principal_effective(l1, self.principal(l1, l2), J, c)
 
     def _rhs(self, rho, y, c):
         """d(l2, l1)/d rho: l2' = (l1 - l2)/rho from r = l2 rho, r' = l1; l1' from
@@ -341,7 +345,8 @@ class Hollow:
             a = brentq(lambda x: self.shoot(x, c)[0], lo, hi, xtol=1e-15, rtol=1e-15)
         res, l2s, l1s = self.shoot(a, c)
         Js = self.J(l1s, l2s)
-        scale = (abs(float(cl.mu_mix(Js, c))) + abs(c.n * (l1s**2 - 1) / Js)
+        eff = cl.principal_effective(l1s, self.principal(l1s, l2s), Js, c)
+        scale = (abs(float(cl.mu_mix(Js, c))) + abs(float(eff))
                  + abs(float(self.membrane_pressure(l2s, c))))
         return {"stretch": float(l2s), "J": float(self.volume_ratio(l2s, a * self.inner)),
                 "J_surface": float(Js), "l1_surface": float(l1s), "inner_stretch": float(a),

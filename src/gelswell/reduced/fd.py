@@ -143,7 +143,8 @@ class ReducedProblem:
         k, gr, c = self.kind, self.grid, self.c
         l1, l2, aux = k.nodes(J, L, Js)                           # N centres + rho = 1
         Jall = np.concatenate([J, Js[..., None]], axis=-1)
-        g = cl.mu_mix(Jall, c) + c.n * (l1**2 - 1) / Jall          # mu_mix + sigma'_1 (section 3)
+        # mu_mix + sigma'_1 (section 3)
+        g = cl.mu_mix(Jall, c) + cl.principal_effective(l1, k.desc.principal(l1, l2), Jall, c)
         # interior faces: J linearly interpolated, the stretches from it (and the closure)
         J_f = J[..., :-1] + (J[..., 1:] - J[..., :-1]) * gr.ai
         l1_f, l2_f = k.faces(J_f, L)
@@ -203,7 +204,7 @@ class ReducedProblem:
         """The shape's fields of :data:`gelswell.results.PROFILE_FIELDS` (the FEM's names:
         ``stretch_d``, ``sigma_eff_d_Pa``, ``sigma_d_Pa`` per principal direction d, ...) at
         the cell centres and rho = 1."""
-        c, n, gr = self.c, self.c.n, self.grid
+        c, n, gr = self.c, self.c.n, self.grid      # n: the unit of mu_normalised
         unit = self.params.material.stress_unit
         J, L, Js = self.split(x)
         _, (l1, l2, _, _, G, G_s) = self._fluxes(J, L, Js)
@@ -214,9 +215,10 @@ class ReducedProblem:
         mix = cl.mu_mix(Jp, c)
         p = mu - mix                                  # pore pressure, docs/model.md section 3
         out = {}
-        for d, li in zip(self.shape.directions, self.kind.principal(l1, l2)):
+        stretches = self.kind.principal(l1, l2)
+        for d, li in zip(self.shape.directions, stretches):
             if f"stretch_{d}" not in out:
-                s_eff = n * (li**2 - 1) / Jp                  # sigma'_i = n (l_i^2 - 1)/J
+                s_eff = cl.principal_effective(li, stretches, Jp, c)   # sigma'_i
                 out.update({f"stretch_{d}": li, f"sigma_eff_{d}_Pa": s_eff * unit,
                             f"sigma_{d}_Pa": (s_eff - p) * unit})
         out.update({"J": Jp, "fluid_fraction": 1 - 1 / Jp, "mu_normalised": mu / n,
