@@ -111,7 +111,7 @@ class FixedStress:
 
     # ---------------------------------------------------------------- set-up ----
     def attach(self, prob, comm, options_prefix: str) -> None:
-        if not prob.geom.on_mesh or prob.W.num_sub_spaces != 3:
+        if not prob.form.iterative or prob.W.num_sub_spaces != 3:
             raise ParameterError(
                 "the fixed-stress block preconditioner (-gelswell_pc_python_type "
                 f"{PYTHON_TYPE}, numerics.linear_solver = iterative) is for gels on meshes "

@@ -21,7 +21,8 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from gelswell.fem import compat, meshes
+from gelswell.fem import compat
+from gelswell.fem.formulation import formulation_of
 from gelswell.geometry.radial import RadialShape, shape_of
 from gelswell.model import constitutive as cl
 from gelswell.model.parameters import Parameters
@@ -39,22 +40,6 @@ def constants(msh, params: Parameters) -> cl.Coefficients:
                            h_over_a=K(c.h_over_a), law=c.law,
                            log_floor=params.numerics.log_floor, permeability=c.permeability,
                            mixing=c.mixing, network=c.network)
-
-
-def surface_cell(n_cells: int, grading: float) -> float:
-    """The thickness of :func:`graded_mesh`'s cell at rho = 1: (1/n_cells)^grading."""
-    return (1.0 / n_cells) ** grading
-
-
-def graded_mesh(comm, n_cells: int, grading: float, inner: float = 0.0):
-    """Mesh of [inner, 1], cells shrinking toward rho = 1:
-    x -> 1 - (1 - inner) (1 - x)^grading (the fd solver's faces)."""
-    msh = compat.interval_mesh(comm, n_cells)
-    x = msh.geometry.x
-    x[:, 0] = 1.0 - (1.0 - x[:, 0]) ** grading
-    if inner:
-        x[:, 0] = inner + (1.0 - inner) * x[:, 0]
-    return msh
 
 
 @dataclass
@@ -81,6 +66,7 @@ class MixedProblem:
     bath_mu_dofs: np.ndarray | None = None
     facet_tags: object = None                # the named boundaries' facet tags
     unit_initial: tuple | None = None        # 1-D: the interpolants of rho and 1 (initial_state)
+    form: object = None                      # the formulation (fem/formulation.py)
 
     @property
     def msh(self):
@@ -95,10 +81,8 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
     """The forms of the mixed problem on ``msh`` with boundaries ``tag`` (name -> facet tag)."""
     num = params.numerics
     geom = shape_of(params).bind(msh)
-    if geom.on_mesh:   # (u, mu, p): the pore pressure p a field of its own (section 4.1)
-        W = compat.vector_mixed_space(msh, num.degree_u, num.degree_mu, n_scalars=2)
-    else:
-        W = compat.mixed_space(msh, num.degree_u, num.degree_mu)
+    form = formulation_of(geom)
+    W = form.space(msh, num)
     w, w_n = fem.Function(W), fem.Function(W)
     w.name = "state"
     w_test = ufl.TestFunction(W)
@@ -119,23 +103,10 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
     J, J_n = ufl.det(F), ufl.det(F_n)
 
     # mechanics, docs/model.md section 4 (nominal stress of section 3, tensor form)
-    if geom.on_mesh:
-        # 2-D and 3-D: near the dry state the gel is almost incompressible (the mixing
-        # energy's bulk stiffness is ~1e4 times the shear modulus n), and the pointwise
-        # p = mu - mu_mix(det F) of a displacement formulation locks; p is a P1 field and
-        # p = mu - mu_mix(J) holds weakly (the Taylor-Hood pair of incompressible elasticity)
-        p, r = fields[2], tests[2]
-        FinvT = ufl.inv(F).T
-        s = c.network.nominal(F, c) - p * J * FinvT
-        R_pres = (p - cl.pore_pressure(J, mu, c)) * r * wgt * dx
-    else:
-        s = cl.nominal_stress(F, mu, c)
-        R_pres = None
+    s, R_pres = form.stress(fields, tests, F, J, c, wgt, dx)
     R_mech = ufl.inner(s, geom.dF(v)) * wgt * dx
-    if c.law != "none" and geom.on_mesh:   # the variation of the surface energy
-        R_mech += ufl.derivative(geom.membrane_energy(u, c) * wgt * ds(tag["bath"]), w, w_test)
-    elif c.law != "none":
-        R_mech += geom.membrane_traction(u, c) * v * ds(tag["bath"])  # Robin traction, section 5
+    if c.law != "none":   # the membrane (section 5)
+        R_mech += form.membrane(geom, c, u, v, w, w_test, ds(tag["bath"]))
 
     # solvent: Darcy flux with the mobility tensor M = (D/D0)(J-1) C^-1 (eq. 14-15)
     flux = ufl.dot(cl.mobility(F, c), geom.grad(mu))
@@ -150,7 +121,7 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
     return MixedProblem(geom=geom, W=W, w=w, w_n=w_n, w_trial=fem.Function(W), c=c, dt=dt,
                         theta=theta, residual=R, residual_solvent=R_solv,
                         jacobian=ufl.derivative(R, w, dw), dx=dx, ds=ds, tag=tag,
-                        J0=params.material.J0, facet_tags=facet_tags)
+                        J0=params.material.J0, facet_tags=facet_tags, form=form)
 
 
 def boundary_conditions(prob: MixedProblem, tags, fdim: int) -> None:
@@ -161,21 +132,7 @@ def boundary_conditions(prob: MixedProblem, tags, fdim: int) -> None:
     prob.mu_b = fem.Constant(prob.msh, PETSc.ScalarType(0.0))
     prob.bath_mu_dofs = compat.sub_dofs(W, 1, fdim, tags.find(prob.tag["bath"]))
     bath = compat.constant_bc(W, 1, prob.bath_mu_dofs, prob.mu_b)
-    geom = prob.geom
-    if not geom.on_mesh:
-        prob.bcs = [bath]
-        if geom.fixed is not None:    # a hollow shape's inner face is free
-            fixed = compat.sub_dofs(W, 0, fdim, tags.find(prob.tag[geom.fixed]))
-            prob.bcs = [compat.zero_bc(W, 0, fixed), bath]
-        return
-    prob.bcs = [bath]
-    for name, components in geom.held.items():   # held at the prepared value (l0 - 1) X_j
-        if name not in prob.tag:
-            continue
-        facets = tags.find(prob.tag[name])
-        for j in components:
-            prob.bcs.append(compat.component_bc(
-                W, 0, j, fdim, facets, lambda x, j=j: (geom.l0 - 1.0) * x[j]))
+    prob.bcs = prob.form.bcs(prob, tags, fdim, bath)
 
 
 def initial_state(prob: MixedProblem, params: Parameters) -> float:
@@ -183,23 +140,7 @@ def initial_state(prob: MixedProblem, params: Parameters) -> float:
     J0 = params.material.J0
     lam0 = J0 ** (1.0 / 3.0)
     mu0 = float(cl.initial_chemical_potential(J0, cl.Coefficients.from_parameters(params)))
-    if prob.geom.on_mesh:
-        prob.w_n.sub(0).interpolate(prob.geom.initial_displacement)
-        p0 = float(cl.pore_pressure(J0, mu0, cl.Coefficients.from_parameters(params)))
-        prob.w_n.sub(2).interpolate(lambda x: np.full(x.shape[1], p0))
-        prob.w_n.sub(1).interpolate(lambda x: np.full(x.shape[1], mu0))
-    else:
-        # u = (lam0 - 1) rho and mu = mu0 are linear in (lam0 - 1, mu0): the interpolants
-        # of rho and of 1, made once per discretisation (a reused one, fem/reuse.py), scaled
-        if prob.unit_initial is None:
-            prob.w_n.x.array[:] = 0.0
-            prob.w_n.sub(0).interpolate(lambda x: x[0])
-            u_unit = prob.w_n.x.array.copy()
-            prob.w_n.x.array[:] = 0.0
-            prob.w_n.sub(1).interpolate(lambda x: np.ones(x.shape[1]))
-            prob.unit_initial = (u_unit, prob.w_n.x.array.copy())
-        u_unit, mu_unit = prob.unit_initial
-        prob.w_n.x.array[:] = (lam0 - 1.0) * u_unit + mu0 * mu_unit
+    prob.form.initial_state(prob, params, lam0, mu0)
     prob.w_n.x.scatter_forward()
     prob.w.x.array[:] = prob.w_n.x.array
     return mu0
@@ -207,17 +148,8 @@ def initial_state(prob: MixedProblem, params: Parameters) -> float:
 
 def setup(comm, params: Parameters) -> MixedProblem:
     """Mesh, named boundaries, forms, boundary conditions and initial state of a run."""
-    num = params.numerics
     shape = shape_of(params)
-    if shape.on_mesh:
-        msh, facet_tags, tag = meshes.read(comm, params.geometry.mesh, shape)
-        prob = build(msh, params, facet_tags, tag)
-        boundary_conditions(prob, facet_tags, msh.topology.dim - 1)
-        return prob
-    msh = graded_mesh(comm, num.n_elements, num.grading, shape.desc.inner)
-    tag = {name: i + 1 for i, name in enumerate(shape.boundaries)}
-    facet_tags, fdim = compat.vertex_tags(
-        msh, {tag[name]: x0 for name, x0 in shape.boundaries.items()})
+    msh, facet_tags, tag, fdim = formulation_of(shape).mesh(comm, params, shape)
     prob = build(msh, params, facet_tags, tag)
     boundary_conditions(prob, facet_tags, fdim)
     return prob

@@ -262,16 +262,17 @@ def _chose(key: str, overrides: dict | None) -> bool:
     return key in (overrides or {}) or PETSc.Options().hasName(OPTIONS_PREFIX + key)
 
 
-def linear_solver(numerics, on_mesh: bool, dofs: int, overrides: dict | None) -> str:
+def linear_solver(numerics, iterative: bool, dofs: int, overrides: dict | None) -> str:
     """``direct`` or ``iterative``: the Newton systems' solver of a run, from
-    ``numerics.linear_solver`` (``auto``: iterative on meshes of at least
-    ``numerics.iterative_dofs`` unknowns); a preconditioner or Krylov method chosen by PETSc
-    options is the user's, and ``auto`` then leaves it alone (reported as ``options``)."""
+    ``numerics.linear_solver`` (``auto``: iterative for a formulation that allows it, a
+    mesh's, of at least ``numerics.iterative_dofs`` unknowns); a preconditioner or Krylov
+    method chosen by PETSc options is the user's, and ``auto`` then leaves it alone
+    (reported as ``options``)."""
     choice = numerics.linear_solver
     if choice == "auto":
         if _chose("pc_type", overrides) or _chose("ksp_type", overrides):
             return "options"
-        choice = "iterative" if on_mesh and dofs >= numerics.iterative_dofs else "direct"
+        choice = "iterative" if iterative and dofs >= numerics.iterative_dofs else "direct"
     return choice
 
 
@@ -349,11 +350,12 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
     guard.halvings = 0
     snes = PETSc.SNES().create(comm)
     snes.setOptionsPrefix(OPTIONS_PREFIX)
-    serial_1d = comm.size == 1 and not prob.geom.on_mesh
+    mesh = prob.form.iterative            # a mesh's formulation (fem/formulation.py)
+    serial_1d = comm.size == 1 and not mesh
     dofs = prob.W.dofmap.index_map.size_global * prob.W.dofmap.index_map_bs
-    solver = linear_solver(numerics, prob.geom.on_mesh, dofs, petsc_options)
+    solver = linear_solver(numerics, mesh, dofs, petsc_options)
     restore = set_default_options(OPTIONS_PREFIX, _defaults(petsc_options, serial_1d,
-                                                            prob.geom.on_mesh, solver),
+                                                            mesh, solver),
                                   petsc_options)
     snes.setFunction(problem.F, b)
     snes.setJacobian(problem.J, A)

@@ -20,9 +20,7 @@ from gelswell import signals
 from gelswell.driver import Run
 from gelswell.errors import ParameterError, RunInterrupted
 from gelswell.fem import compat, petsc_options, reuse
-from gelswell.fem.post import Post
-from gelswell.fem.post_mesh import MeshPost
-from gelswell.fem.problem import initial_state, setup, surface_cell
+from gelswell.fem.problem import initial_state, setup
 from gelswell.fem.snes import (
     OPTIONS_PREFIX,
     AdaptiveNewtonTest,
@@ -127,7 +125,7 @@ class FemStepper:
         if built is None:
             prob = setup(comm, params)
             built = reuse.Built(comm, prob, snes_parts(prob, prob.bcs, comm, self.num),
-                                (MeshPost if prob.geom.on_mesh else Post)(prob, params, comm))
+                                prob.form.post(prob, params, comm))
             reuse.keep(params, comm, built)
         self.built, self.prob, self.post = built, built.prob, built.post
         self.coord = self.post.coord
@@ -137,7 +135,8 @@ class FemStepper:
                                   parts=built.parts)
         self.snes, self.guard = self.solver.snes, self.solver.guard
         self.x = compat.petsc_vec(self.prob.w)
-        self.on_mesh = self.prob.geom.on_mesh
+        self.form = self.prob.form
+        self.on_mesh = self.prob.geom.on_mesh     # (the creasing hint)
         eq = equilibrium.solve(params)
         self.equilibrium_stretch = eq.stretch
         self.swelling = eq.J / params.material.J0     # J_inf / J0 (the creasing hint)
@@ -153,28 +152,14 @@ class FemStepper:
         self.flux_consistent = 0.0
         self.flux_pointwise = 0.0
         self._target = 0.0
-        self.counters = {"newton_iterations": 0}
-        if self.on_mesh:
-            self.counters["linear_solver"] = self.solver.linear_solver
+        self.counters = {"newton_iterations": 0, **self.form.counters(self)}
 
     def open_fields(self, path: str) -> FemFields:
         return FemFields(self.comm, self.prob.msh, self.post.funcs, path)
 
     # ---- what is recorded ----
     def observe(self, tau: float) -> dict:
-        if self.on_mesh:
-            s = self.post.surface()
-            extra = {k: v for k, v in s.items() if k.startswith("stretch_")}
-            extra["surface_stress_extreme_Pa"] = self.post.extreme_stress(tau)
-            return dict(stretch=s["stretch"], J_surface=s["J_surface"], uptake=s["uptake"],
-                        flux_integral=self.flux_consistent, stress_Pa=s["stress_Pa"],
-                        extra=extra)
-        u_s, J_s = self.post.surface()
-        geom = self.prob.geom
-        lam = geom.face_stretch(u_s)
-        uptake = geom.volume_ratio(lam, self.post.inner_radius()) - self.prob.J0
-        return dict(stretch=lam, J_surface=J_s, uptake=uptake,
-                    flux_integral=self.flux_consistent)
+        return self.form.observe(self, tau)
 
     def profiles(self) -> dict:
         return self.post.profiles()
@@ -187,18 +172,7 @@ class FemStepper:
         return out
 
     def annotate(self, res) -> None:
-        if not self.on_mesh:
-            return
-        ext = dict(self.post.extreme)
-        if ext["time_tau"] is not None:
-            ext["time_h"] = ext["time_tau"] * self.seconds_per_tau / 3600.0
-        res.stats.update(mesh=self.params.geometry.mesh, dofs=self.post.dofs(),
-                         surface_stress_extreme=ext)
-        if self.params.membrane.present:
-            res.warnings.append(
-                "equilibrium_stretch (and the paper time scale) are those of the sphere of dry "
-                "radius geometry.a: exact for a sphere's mesh; a gel of another shape in a "
-                "membrane has no homogeneous final state.")
+        self.form.annotate(self, res)
 
     # ---- the stepper ----
     def solve_step(self, tau, dt, th, guess, may_merge):
@@ -280,9 +254,7 @@ class FemStepper:
                 + ("a smaller numerics.first_step, "
                    if self.first_step == self.num.first_step else "")
                 + ("a smaller numerics.time_tol" if self.adaptive else "more numerics.n_steps")
-                + " or a finer mesh "
-                + ("at the bath (geometry.mesh), or numerics.bath_ramp (docs/meshes.md)."
-                   if self.on_mesh else "(numerics.n_elements).") + self._crease_hint())
+                + " or a finer mesh " + self.form.refine + self._crease_hint())
 
     def _crease_hint(self) -> str:
         words = creasing(self.on_mesh, self.swelling)
@@ -291,20 +263,9 @@ class FemStepper:
             "below it (docs/meshes.md).")
 
     def _first_step(self) -> float:
-        """The first step of adaptive 1-D runs: ``numerics.first_step``, but at least the
-        surface cell's thickness squared (tau units; at most 1e-3 of the end time).  A
-        first step much shorter than that swells a layer thinner than the surface cell, for
-        which the discrete step has no solution with J > 1; Newton then fails and the step
-        doubles until it works (:data:`gelswell.stepping.MAX_MERGES`), which on a coarse
-        mesh cost more than the rest of the run (30 cells: 524 failed Newton iterations).
-        The default mesh (120 cells, grading 2: 4.8e-9) keeps 1e-8; the error control
-        takes over from the third step either way.  Geometric steps and meshes keep
-        ``numerics.first_step``."""
-        fs = float(self.num.first_step)
-        if not self.adaptive or self.on_mesh:
-            return fs
-        h = surface_cell(self.num.n_elements, self.num.grading)
-        return max(fs, min(h * h, 1e-3 * self.tau_end))
+        """The first step (the formulation's: a 1-D adaptive run's is at least its surface
+        cell's thickness squared)."""
+        return self.form.first_step(self)
 
     # ---- checkpoints and the end of a run ----
     def state(self) -> tuple[dict, dict]:

@@ -1,0 +1,222 @@
+"""The FEM's two formulations behind one interface: a 1-D shape's (u, mu) on its radial mesh,
+and a gmsh mesh's (u, mu, p) in 2-D and 3-D (docs/model.md section 4, docs/meshes.md).
+
+What differs between them, and only that, lives here: the mesh and its named boundaries,
+the function space, the mechanics residual (the nominal stress, the pore pressure as a field
+of its own on a mesh, the membrane as a Robin traction or as the variation of its surface
+energy), the fixed boundaries, the initial state, the post-processor, the recorded
+observables and annotations, the first step and the advice of a failed run.  The problem
+(:mod:`gelswell.fem.problem`) and the stepper (:mod:`gelswell.fem.solver`) call these and
+branch on nothing; :func:`formulation_of` picks one from the shape (the one place that
+tells a mesh from a 1-D shape).
+"""
+from __future__ import annotations
+
+import numpy as np
+import ufl
+
+from gelswell.fem import compat, meshes
+from gelswell.fem.post import Post
+from gelswell.fem.post_mesh import MeshPost
+from gelswell.model import constitutive as cl
+
+
+def surface_cell(n_cells: int, grading: float) -> float:
+    """The thickness of :func:`graded_mesh`'s cell at rho = 1: (1/n_cells)^grading."""
+    return (1.0 / n_cells) ** grading
+
+
+def graded_mesh(comm, n_cells: int, grading: float, inner: float = 0.0):
+    """Mesh of [inner, 1], cells shrinking toward rho = 1:
+    x -> 1 - (1 - inner) (1 - x)^grading (the fd solver's faces)."""
+    msh = compat.interval_mesh(comm, n_cells)
+    x = msh.geometry.x
+    x[:, 0] = 1.0 - (1.0 - x[:, 0]) ** grading
+    if inner:
+        x[:, 0] = inner + (1.0 - inner) * x[:, 0]
+    return msh
+
+
+class Radial:
+    """A 1-D shape (sphere, cylinder, slab, the hollow shapes): (u, mu) on the graded mesh of
+    [inner, 1], u fixed at the symmetry or substrate end (none for a hollow shape), the
+    membrane as the Robin traction of its surface energy."""
+
+    name = "radial"
+    #: the forms of a run are kept for the next run of the same discretisation (fem/reuse)
+    reusable = True
+    #: the iterative linear solver may be the default (numerics.iterative_dofs)
+    iterative = False
+
+    def mesh(self, comm, params, shape):
+        """(mesh, facet tags, boundary name -> tag, facet dimension)."""
+        num = params.numerics
+        msh = graded_mesh(comm, num.n_elements, num.grading, shape.desc.inner)
+        tag = {name: i + 1 for i, name in enumerate(shape.boundaries)}
+        facet_tags, fdim = compat.vertex_tags(
+            msh, {tag[name]: x0 for name, x0 in shape.boundaries.items()})
+        return msh, facet_tags, tag, fdim
+
+    def space(self, msh, num):
+        return compat.mixed_space(msh, num.degree_u, num.degree_mu)
+
+    def stress(self, fields, tests, F, J, c, wgt, dx):
+        """(nominal stress, the extra residual of a pore-pressure field or None)."""
+        return cl.nominal_stress(F, fields[1], c), None
+
+    def membrane(self, geom, c, u, v, w, w_test, ds_bath):
+        return geom.membrane_traction(u, c) * v * ds_bath  # Robin traction, section 5
+
+    def bcs(self, prob, tags, fdim, bath) -> list:
+        """u = 0 on the fixed end (none for a hollow shape, whose inner face is free), then
+        the bath's condition ``bath``."""
+        geom = prob.geom
+        if geom.fixed is None:
+            return [bath]
+        fixed = compat.sub_dofs(prob.W, 0, fdim, tags.find(prob.tag[geom.fixed]))
+        return [compat.zero_bc(prob.W, 0, fixed), bath]
+
+    def initial_state(self, prob, params, lam0: float, mu0: float) -> None:
+        """u = (lam0 - 1) rho and mu = mu0 are linear in (lam0 - 1, mu0): the interpolants
+        of rho and of 1, made once per discretisation (a reused one, fem/reuse.py), scaled."""
+        if prob.unit_initial is None:
+            prob.w_n.x.array[:] = 0.0
+            prob.w_n.sub(0).interpolate(lambda x: x[0])
+            u_unit = prob.w_n.x.array.copy()
+            prob.w_n.x.array[:] = 0.0
+            prob.w_n.sub(1).interpolate(lambda x: np.ones(x.shape[1]))
+            prob.unit_initial = (u_unit, prob.w_n.x.array.copy())
+        u_unit, mu_unit = prob.unit_initial
+        prob.w_n.x.array[:] = (lam0 - 1.0) * u_unit + mu0 * mu_unit
+
+    def post(self, prob, params, comm):
+        return Post(prob, params, comm)
+
+    def observe(self, stepper, tau: float) -> dict:
+        u_s, J_s = stepper.post.surface()
+        geom = stepper.prob.geom
+        lam = geom.face_stretch(u_s)
+        uptake = geom.volume_ratio(lam, stepper.post.inner_radius()) - stepper.prob.J0
+        return dict(stretch=lam, J_surface=J_s, uptake=uptake,
+                    flux_integral=stepper.flux_consistent)
+
+    def counters(self, stepper) -> dict:
+        return {}
+
+    def annotate(self, stepper, res) -> None:
+        pass
+
+    def first_step(self, stepper) -> float:
+        """The first step of adaptive runs: ``numerics.first_step``, but at least the
+        surface cell's thickness squared (tau units; at most 1e-3 of the end time).  A
+        first step much shorter than that swells a layer thinner than the surface cell, for
+        which the discrete step has no solution with J > 1; Newton then fails and the step
+        doubles until it works (:data:`gelswell.stepping.MAX_MERGES`), which on a coarse
+        mesh cost more than the rest of the run (30 cells: 524 failed Newton iterations).
+        The default mesh (120 cells, grading 2: 4.8e-9) keeps 1e-8; the error control
+        takes over from the third step either way.  Geometric steps keep
+        ``numerics.first_step``."""
+        num = stepper.num
+        fs = float(num.first_step)
+        if not stepper.adaptive:
+            return fs
+        h = surface_cell(num.n_elements, num.grading)
+        return max(fs, min(h * h, 1e-3 * stepper.tau_end))
+
+    #: what a failed run should refine
+    refine = "(numerics.n_elements)."
+
+
+class Mesh:
+    """A gmsh mesh, 2-D axisymmetric or 3-D (docs/meshes.md): (u, mu, p) with the pore
+    pressure a P1 field of its own, the held boundaries of the mesh's physical groups, the
+    membrane as the variation of its surface energy."""
+
+    name = "mesh"
+    reusable = False
+    iterative = True
+    refine = "at the bath (geometry.mesh), or numerics.bath_ramp (docs/meshes.md)."
+
+    def mesh(self, comm, params, shape):
+        msh, facet_tags, tag = meshes.read(comm, params.geometry.mesh, shape)
+        return msh, facet_tags, tag, msh.topology.dim - 1
+
+    def space(self, msh, num):
+        # (u, mu, p): the pore pressure p a field of its own (section 4.1)
+        return compat.vector_mixed_space(msh, num.degree_u, num.degree_mu, n_scalars=2)
+
+    def stress(self, fields, tests, F, J, c, wgt, dx):
+        """Near the dry state the gel is almost incompressible (the mixing energy's bulk
+        stiffness is ~1e4 times the shear modulus n), and the pointwise
+        p = mu - mu_mix(det F) of a displacement formulation locks; p is a P1 field and
+        p = mu - mu_mix(J) holds weakly (the Taylor-Hood pair of incompressible
+        elasticity)."""
+        mu, p, r = fields[1], fields[2], tests[2]
+        FinvT = ufl.inv(F).T
+        s = c.network.nominal(F, c) - p * J * FinvT
+        return s, (p - cl.pore_pressure(J, mu, c)) * r * wgt * dx
+
+    def membrane(self, geom, c, u, v, w, w_test, ds_bath):
+        """The variation of the surface energy."""
+        return ufl.derivative(geom.membrane_energy(u, c) * geom.weight() * ds_bath, w, w_test)
+
+    def bcs(self, prob, tags, fdim, bath) -> list:
+        """The bath's condition ``bath``, then each held boundary's components at the
+        prepared value (l0 - 1) X_j."""
+        geom, W, out = prob.geom, prob.W, [bath]
+        for name, components in geom.held.items():
+            if name not in prob.tag:
+                continue
+            facets = tags.find(prob.tag[name])
+            for j in components:
+                out.append(compat.component_bc(
+                    W, 0, j, fdim, facets, lambda x, j=j: (geom.l0 - 1.0) * x[j]))
+        return out
+
+    def initial_state(self, prob, params, lam0: float, mu0: float) -> None:
+        prob.w_n.sub(0).interpolate(prob.geom.initial_displacement)
+        c = cl.Coefficients.from_parameters(params)
+        p0 = float(cl.pore_pressure(params.material.J0, mu0, c))
+        prob.w_n.sub(2).interpolate(lambda x: np.full(x.shape[1], p0))
+        prob.w_n.sub(1).interpolate(lambda x: np.full(x.shape[1], mu0))
+
+    def post(self, prob, params, comm):
+        return MeshPost(prob, params, comm)
+
+    def observe(self, stepper, tau: float) -> dict:
+        s = stepper.post.surface()
+        extra = {k: v for k, v in s.items() if k.startswith("stretch_")}
+        extra["surface_stress_extreme_Pa"] = stepper.post.extreme_stress(tau)
+        return dict(stretch=s["stretch"], J_surface=s["J_surface"], uptake=s["uptake"],
+                    flux_integral=stepper.flux_consistent, stress_Pa=s["stress_Pa"],
+                    extra=extra)
+
+    def counters(self, stepper) -> dict:
+        return {"linear_solver": stepper.solver.linear_solver}
+
+    def annotate(self, stepper, res) -> None:
+        ext = dict(stepper.post.extreme)
+        if ext["time_tau"] is not None:
+            ext["time_h"] = ext["time_tau"] * stepper.seconds_per_tau / 3600.0
+        res.stats.update(mesh=stepper.params.geometry.mesh, dofs=stepper.post.dofs(),
+                         surface_stress_extreme=ext)
+        if stepper.params.membrane.present:
+            res.warnings.append(
+                "equilibrium_stretch (and the paper time scale) are those of the sphere of dry "
+                "radius geometry.a: exact for a sphere's mesh; a gel of another shape in a "
+                "membrane has no homogeneous final state.")
+
+    def first_step(self, stepper) -> float:
+        return float(stepper.num.first_step)
+
+
+RADIAL, MESH = Radial(), Mesh()
+
+
+def formulation_of(geom):
+    """The formulation of a shape: :data:`MESH` for a gmsh mesh, :data:`RADIAL` else."""
+    return MESH if geom.on_mesh else RADIAL
+
+
+__all__ = ["Radial", "Mesh", "RADIAL", "MESH", "formulation_of", "graded_mesh",
+           "surface_cell"]
