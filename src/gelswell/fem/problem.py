@@ -76,6 +76,12 @@ class MixedProblem:
         """Surface measure of the named boundary."""
         return self.ds(self.tag[name])
 
+    def set_coefficients(self, c: cl.Coefficients, names) -> None:
+        """The forms' Constants ``names`` set to the numbers of ``c`` (another parameter
+        set of the same forms, fem/reuse.py)."""
+        for name in names:
+            getattr(self.c, name).value = getattr(c, name)
+
 
 def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
     """The forms of the mixed problem on ``msh`` with boundaries ``tag`` (name -> facet tag)."""

@@ -52,8 +52,7 @@ def get(params: Parameters, comm) -> Built | None:
         return None
     _CACHE.move_to_end(k)
     c = cl.Coefficients.from_parameters(params)
-    for name in CONSTANTS:
-        getattr(built.prob.c, name).value = getattr(c, name)
+    built.prob.set_coefficients(c, CONSTANTS)
     built.post.set_coefficients(c)
     return built
 

@@ -45,10 +45,14 @@ class RadialShape:
         self.desc = desc
         self.l0 = desc.l0
         self.rho = x
-        self.name, self.coord_name = desc.name, desc.coord_name
-        self.boundaries, self.fixed = desc.boundaries, desc.fixed
-        self.directions = desc.directions
-        self.surface_to_volume = desc.surface_to_volume
+
+    # ---- the description's (read, not copied) ----
+    name = property(lambda self: self.desc.name)
+    coord_name = property(lambda self: self.desc.coord_name)
+    boundaries = property(lambda self: self.desc.boundaries)
+    fixed = property(lambda self: self.desc.fixed)
+    directions = property(lambda self: self.desc.directions)
+    surface_to_volume = property(lambda self: self.desc.surface_to_volume)
 
     def bind(self, msh) -> "RadialShape":
         """The same shape with the UFL coordinate of ``msh`` (for the weak form)."""
