@@ -24,8 +24,9 @@ times; the run folder's path in a message reads DIR) and, where written, ``field
 ``|a - b| > rtol * max(|a|, |b|, scale)`` with ``scale`` the largest magnitude of its
 column or array (so that values crossing zero are compared at the column's size).  It
 prints one line per case and file and exits 1 if anything differs or is missing; a key that
-only the second version writes (a new parameter) passes only if named by ``--allow-added``,
-and is listed.
+only the second version writes (a new parameter, a new output) passes only if named by
+``--allow-added`` (a summary key, which allows everything below it, or ``history.COLUMN``
+for a new column of ``history.csv``), and is listed.
 """
 from __future__ import annotations
 
@@ -134,12 +135,17 @@ def _leaves(obj, prefix=""):
         yield prefix, obj
 
 
+def _added(key: str, added) -> bool:
+    """Whether ``key`` (a summary leaf, ``a.b[0].c``) is one of ``added`` or lies below one."""
+    return any(key == k or key.startswith(k + ".") or key.startswith(k + "[") for k in added)
+
+
 def _summary_diff(a: dict, b: dict, added=()) -> tuple[float, list[str], bool]:
     """(the largest difference of the numbers, notes, whether anything but a number
     differs: a key in one only, not allowed by ``added``, or another string)."""
     la = {k: v for k, v in _leaves(a) if k.split(".")[-1] not in UNCOMPARED}
     lb = {k: v for k, v in _leaves(b) if k.split(".")[-1] not in UNCOMPARED}
-    allowed = {k for k in set(lb) - set(la) if k in added}
+    allowed = {k for k in set(lb) - set(la) if _added(k, added)}
     other = sorted((set(la) ^ set(lb)) - allowed)
     notes = [f"only in one: {k}" for k in other]
     notes += [f"added (allowed): {k} = {lb[k]!r}" for k in sorted(allowed)]
@@ -190,10 +196,13 @@ def compare(a: Path, b: Path, rtol: float, added=()) -> int:
         for fname in ("history.csv", "profiles.npz", "summary.json", "fields.h5"):
             if not ((da / fname).is_file() and (db / fname).is_file()):
                 continue
-            notes: list[str] = []
+            notes = []
             other = False
             if fname == "history.csv":
                 ha, hb = _history(da / fname), _history(db / fname)
+                new = [k for k in hb if k not in ha and f"history.{k}" in added]
+                notes = [f"added column (allowed): {k}" for k in new]
+                hb = {k: v for k, v in hb.items() if k not in new}
                 items = list(ha)
                 worst = (max(_worst(ha[k], hb[k]) for k in ha) if list(ha) == list(hb)
                          else math.inf)

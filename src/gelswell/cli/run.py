@@ -14,6 +14,7 @@ from gelswell.cli.common import (
     progress_wanted,
 )
 from gelswell.errors import ParameterError, SolverFailure
+from gelswell.model import stability
 from gelswell.mpi import is_root
 
 
@@ -47,6 +48,9 @@ def _report(res, name: str, solver: str, out: Path) -> int:
               f"final stretch {s['final_stretch']:.6f} at {s['t_end_h']:.3g} h "
               f"(equilibrium {s['equilibrium_stretch']:.6f}); "
               f"95 % of the change {t95_text}; outputs in {out}/")
+        words = stability.describe(s.get("surface_stability", {}))
+        if words is not None:
+            print(f"surface: {words}")
     return 0
 
 

@@ -98,7 +98,8 @@ class Radial:
         lam = geom.face_stretch(u_s)
         uptake = geom.volume_ratio(lam, stepper.post.inner_radius()) - stepper.prob.J0
         return dict(stretch=lam, J_surface=J_s, uptake=uptake,
-                    flux_integral=stepper.flux_consistent)
+                    flux_integral=stepper.flux_consistent,
+                    extra={"surface_stretch_ratio": stepper.post.surface_ratio()})
 
     def counters(self, stepper) -> dict:
         return {}

@@ -89,6 +89,7 @@ class Post:
         ds = prob.ds_of("bath")
         self.f_u = compat.form(u * ds)
         self.f_J = compat.form(geom.J(u) * ds)
+        self.f_du = compat.form(u.dx(0) * ds)   # u' at the bath face (from its cell)
         inner = geom.desc.inner            # a hollow shape's free inner face
         self.inner = inner
         self.f_u_inner = compat.form(u * prob.ds_of("inner")) if inner else None
@@ -143,6 +144,13 @@ class Post:
     def surface(self) -> tuple[float, float]:
         """(u, J) on the bath face."""
         return self.scalar(self.f_u), self.scalar(self.f_J)
+
+    def surface_ratio(self) -> float:
+        """The bath face's normal over its smaller in-plane stretch, l1 = 1 + u' from the
+        surface cell (:mod:`gelswell.model.stability`)."""
+        l1 = 1.0 + self.scalar(self.f_du)
+        return float(self.geom.desc.surface_ratio(l1, self.geom.face_stretch(
+            self.scalar(self.f_u))))
 
     def inner_radius(self) -> float:
         """The current radius of a hollow shape's inner face (0: a solid shape)."""

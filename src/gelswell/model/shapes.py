@@ -38,7 +38,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from . import constitutive as cl
-from . import membrane
+from . import membrane, stability
 
 
 class Shape1D:
@@ -93,6 +93,11 @@ class Shape1D:
         """Swelling ratio det F."""
         a, b, c = self.principal(l1, l2)
         return a * b * c
+
+    def surface_ratio(self, l1, l2):
+        """The bath face's normal stretch over its smaller in-plane stretch (the resolved
+        direction is the normal; :mod:`gelswell.model.stability`)."""
+        return stability.surface_ratio(self.principal(l1, l2))
 
     def rate(self, l1, l2, rho, c):
         """-d sigma_1 / d rho, the rate of the resolved true stress from equilibrium: the

@@ -196,6 +196,12 @@ class ReducedProblem:
         """(outward stretch of the bath face, J_s)."""
         return self.kind.bath(x)[:2]
 
+    def surface_ratio(self, x) -> float:
+        """The bath face's normal over its smaller in-plane stretch
+        (:mod:`gelswell.model.stability`)."""
+        l1, l2, _ = self.kind.nodes(*self.split(x))
+        return float(self.kind.desc.surface_ratio(l1[-1], l2[-1]))
+
     def bath(self, x):
         """(outward stretch of the bath face, J_s, water uptake = volume ratio - J0)."""
         return self.kind.bath(x)
@@ -354,7 +360,8 @@ class FdStepper:
 
     def observe(self, tau) -> dict:
         lam, Js, uptake = self.prob.bath(self.x)     # uptake: volume ratio - J0
-        return dict(stretch=lam, J_surface=Js, uptake=uptake, flux_integral=self.flux_integral)
+        return dict(stretch=lam, J_surface=Js, uptake=uptake, flux_integral=self.flux_integral,
+                    extra={"surface_stretch_ratio": self.prob.surface_ratio(self.x)})
 
     def profiles(self) -> dict:
         return self.prob.profiles(self.x)

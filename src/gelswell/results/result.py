@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from gelswell.errors import OutputError
+from gelswell.model import stability
 from gelswell.results.io import jsonable, read_history_csv
 from gelswell.results.outdir import write_atomic
 
@@ -61,6 +62,8 @@ SERIES = {
     "surface_osmotic_normalised": "osmotic pressure Pi / (N k T) at the bath face (-)",
     "surface_pore_normalised": "pore pressure p / (N k T) at the bath face (-)",
     "mean_swelling_ratio": "gel volume over dry volume, J0 + water uptake (-)",
+    "surface_stretch_ratio": "1-D shapes: the bath face's normal stretch over its smaller "
+                             "in-plane stretch; creases above about 2.4 (docs/stability.md) (-)",
     # gels on a mesh (docs/meshes.md): where the named axes leave the bath surface
     "stretch_axis": "axisymmetric: stretch z/Z of the bath surface on the axis (the pole) (-)",
     "stretch_equator": "axisymmetric: stretch r/R of the bath surface at z = 0 (-)",
@@ -235,6 +238,9 @@ class SwellingResult:
             "first time at which (lambda - lambda(0)) / (lambda_eq - lambda(0)) reaches the "
             "fraction, lambda the surface stretch, lambda_eq the equilibrium stretch (the exact "
             "final state); null if the run ended before")
+        ratio = self.series.get("surface_stretch_ratio")
+        if ratio is not None:
+            out["surface_stability"] = stability.report(self.time_h, ratio)
         out["stats"] = self.stats
         out["parameters"] = self.parameters
         return out

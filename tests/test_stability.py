@@ -1,0 +1,100 @@
+"""The surface stretch ratio r = lambda_n / min(in-plane stretches) of 1-D runs and its
+windows above the creasing and Biot thresholds (gelswell.model.stability,
+docs/stability.md), against independent references:
+
+* the windows of a series whose crossings are known exactly;
+* r = 1 in the stress-free initial state, and r -> 1 in the final state of a free sphere
+  (homogeneous), r -> lambda/l0 of the slab's root for a bonded layer;
+* just after immersion the bath face is held laterally by the dry core: its r is the
+  laterally constrained (slab) state's, lambda_slab / l0 (the exact root of the slab);
+* the column against the profiles' stretches at the bath;
+* FEM against FD: the ends of the windows.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import run_cli
+
+import gelswell
+from gelswell.model import equilibrium, stability
+from gelswell.model.presets import preset
+
+
+def test_windows_of_a_known_series():
+    t = np.linspace(0.0, 10.0, 101)
+    r = 3.0 - np.abs(t - 5.0) * 0.4          # above 2.4 for |t - 5| < 1.5: [3.5, 6.5]
+    (w,) = stability.windows(t, r, 2.4)
+    assert w == pytest.approx([3.5, 6.5], abs=1e-12)
+    r2 = np.where(t < 2.0, 5.0, 1.0)          # above from the start, a step down at t = 2
+    (w2,) = stability.windows(t, r2, 2.4)
+    assert w2[0] == 0.0 and 1.9 < w2[1] < 2.0
+    assert stability.windows(t, 2.0 + t, 2.4)[0][1] is None   # still above at the end
+    assert stability.windows(t, np.ones_like(t), 2.4) == []
+
+
+@pytest.fixture(scope="module")
+def free_fd():
+    return gelswell.simulate(preset("free"), solver="fd", hours=20)
+
+
+def test_ratio_starts_at_one_and_ends_at_one_for_the_free_sphere(free_fd):
+    r = free_fd.series["surface_stretch_ratio"]
+    assert r[0] == pytest.approx(1.0, abs=1e-14)
+    assert abs(r[-1] - 1.0) < 2e-3
+
+
+def test_early_ratio_is_the_laterally_held_surface(free_fd):
+    """At t = 0+ the bath face swells at the hoop stretch l0 of the dry core: its ratio is
+    the bonded layer's final one, lambda_slab / l0 (the slab's exact root)."""
+    p = preset("free")
+    l0 = p.material.J0 ** (1.0 / 3.0)
+    slab = equilibrium.solve(p.with_values({"geometry.shape": "slab"})).stretch
+    r = free_fd.series["surface_stretch_ratio"]
+    assert np.max(r) == pytest.approx(slab / l0, rel=2e-3)
+
+
+def test_column_is_the_profiles_ratio_at_the_bath(free_fd):
+    res = free_fd
+    idx = [int(np.argmin(np.abs(res.tau - t))) for t in res.profile_tau]
+    r = res.series["surface_stretch_ratio"][idx]
+    pr = res.profiles["stretch_r"][:, -1] / res.profiles["stretch_t"][:, -1]
+    np.testing.assert_allclose(r, pr, rtol=1e-12)
+
+
+def test_summary_windows(free_fd):
+    s = free_fd.summary()["surface_stability"]
+    assert s["crease_threshold"] == 2.4 and s["biot_threshold"] == 3.383
+    (crease,), (biot,) = s["crease_windows_h"], s["biot_windows_h"]
+    assert crease[0] < biot[0] < biot[1] < crease[1] < 1.0
+    assert s["max_surface_stretch_ratio"] > 5
+
+
+def test_the_bonded_layer_stays_above():
+    """The slab's surface never relaxes: r ends at lambda/l0 of its root, above 2.4."""
+    p = preset("free").with_values({"geometry.shape": "slab"})
+    res = gelswell.simulate(p, solver="fd", hours=2000, n_points=60)
+    l0 = p.material.J0 ** (1.0 / 3.0)
+    lam = equilibrium.solve(p).stretch
+    r = res.series["surface_stretch_ratio"]
+    assert r[-1] == pytest.approx(lam / l0, rel=1e-4)
+    assert res.summary()["surface_stability"]["crease_windows_h"][0][1] is None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["free", "membrane-2.24MPa"])
+def test_fem_and_fd_windows_agree(case):
+    """The window ends (where the surface relaxes below each threshold) of the FEM and the
+    FD run agree to 1 % (measured: 0.2 %)."""
+    fem = gelswell.simulate(preset(case), solver="fem", hours=20)
+    fd = gelswell.simulate(preset(case), solver="fd", hours=20)
+    for key in ("crease_windows_h", "biot_windows_h"):
+        (a,), (b,) = (r.summary()["surface_stability"][key] for r in (fem, fd))
+        assert a[1] == pytest.approx(b[1], rel=1e-2)
+
+
+def test_cli_reports_the_windows(tmp_path, capsys):
+    rc, out, _ = run_cli(["run", "--solver", "fd", "--hours", "2", "--out", tmp_path / "r",
+                          "--set", "numerics.fd_points=60"], capsys)
+    assert rc == 0
+    assert "exceeds the creasing threshold 2.4" in out
