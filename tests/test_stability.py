@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import one_sentence, run_cli
 
 import gelswell
 from gelswell.model import equilibrium, stability
 from gelswell.model.presets import preset
+from gelswell.results import SwellingResult
 
 
 def test_windows_of_a_known_series():
@@ -45,13 +46,24 @@ def test_ratio_starts_at_one_and_ends_at_one_for_the_free_sphere(free_fd):
 
 
 def test_early_ratio_is_the_laterally_held_surface(free_fd):
-    """At t = 0+ the bath face swells at the hoop stretch l0 of the dry core: its ratio is
-    the bonded layer's final one, lambda_slab / l0 (the slab's exact root)."""
+    """At t = 0+ the bath face swells at the hoop stretch l0 of the dry core: free, its ratio
+    is the bonded layer's final one, lambda_slab / l0 (the slab's exact root)."""
     p = preset("free")
     l0 = p.material.J0 ** (1.0 / 3.0)
     slab = equilibrium.solve(p.with_values({"geometry.shape": "slab"})).stretch
     r = free_fd.series["surface_stretch_ratio"]
     assert np.max(r) == pytest.approx(slab / l0, rel=2e-3)
+    assert equilibrium.jump_surface_ratio(p) == pytest.approx(slab / l0, rel=1e-12)
+
+
+@pytest.mark.parametrize("case,J0", [("membrane-2.24MPa", 1.02), ("membrane-1.14MPa", 1.02),
+                                     ("membrane-2.24MPa", 2.0), ("free", 7.0)])
+def test_jump_ratio_is_the_runs_largest(case, J0):
+    """equilibrium.jump_surface_ratio (the surface layer held at l0 under the membrane's
+    pressure at l0, an algebraic root) against the largest ratio of the FD run: 2e-3."""
+    p = preset(case).with_values({"material.J0": J0})
+    r = gelswell.simulate(p, solver="fd", hours=2, n_points=100).series["surface_stretch_ratio"]
+    assert np.max(r) == pytest.approx(equilibrium.jump_surface_ratio(p), rel=2e-3)
 
 
 def test_column_is_the_profiles_ratio_at_the_bath(free_fd):
@@ -91,6 +103,60 @@ def test_fem_and_fd_windows_agree(case):
     for key in ("crease_windows_h", "biot_windows_h"):
         (a,), (b,) = (r.summary()["surface_stability"][key] for r in (fem, fd))
         assert a[1] == pytest.approx(b[1], rel=1e-2)
+
+
+def test_on_instability_is_for_mesh_runs(tmp_path, capsys):
+    rc, _, err = run_cli(["run", "--solver", "fd", "--hours", "1", "--out", tmp_path / "r",
+                          "--set", "numerics.on_instability=warn"], capsys)
+    assert rc == 2 and "applies to mesh runs" in one_sentence(err)
+    rc, _, err = run_cli(["run", "--set", "numerics.on_instability=maybe"], capsys)
+    assert rc == 2 and "choose 'stop'" in one_sentence(err)
+
+
+AXI = ["--set", "geometry.shape=axisymmetric", "--set",
+       "geometry.mesh=sphere-axisymmetric-coarse", "--no-fields"]
+
+
+def test_a_jump_beyond_the_threshold_is_refused_up_front(tmp_path, capsys):
+    """A mesh run whose bath jumps is refused when its surface starts beyond 2.4 (the
+    number is the exact t = 0+ ratio), before any computation."""
+    rc, _, err = run_cli(["run", "--preset", "membrane-2.24MPa", "--set", "material.J0=1.6",
+                          "--out", tmp_path / "r", *AXI], capsys)
+    assert rc == 2
+    assert "stretch ratio 3.12, beyond the creasing threshold 2.4" in one_sentence(err)
+    assert not (tmp_path / "r" / "history.csv").exists()
+
+
+@pytest.mark.slow
+def test_a_ramped_mesh_run_below_the_threshold_runs(tmp_path, capsys):
+    """The same gel with its bath ramped over tau_r = 0.01 stays below 2.4 on the coarse
+    axisymmetric mesh (largest 2.22) and runs to the end."""
+    rc, _, _ = run_cli(["run", "--preset", "membrane-2.24MPa", "--set", "material.J0=1.6",
+                        "--set", "numerics.bath_ramp=0.01", "--hours", "1",
+                        "--out", tmp_path / "r", *AXI], capsys)
+    assert rc == 0
+    s = SwellingResult.load(tmp_path / "r")
+    r = s.series["surface_stretch_ratio"]
+    assert r[0] == pytest.approx(1.0, abs=1e-6) and 1.5 < np.max(r) < 2.4
+
+
+@pytest.mark.slow
+def test_a_mesh_run_that_crosses_stops_there(tmp_path, capsys):
+    """The near-dry free gel with a fast ramp (tau_r = 0.01) on the coarse axisymmetric mesh:
+    its surface crosses 2.4 at about 0.0016 h; the run stops at that step with exit 3 and
+    one sentence naming the time, the place and the ratio, and its outputs are kept."""
+    out = tmp_path / "r"
+    rc, _, err = run_cli(["run", "--preset", "free", "--set", "numerics.bath_ramp=0.01",
+                          "--hours", "2", "--out", out, *AXI], capsys)
+    assert rc == 3
+    words = one_sentence(err)
+    assert "surface stretch ratio reached" in words and "beyond the creasing threshold 2.4" \
+        in words and " h at (" in words
+    res = SwellingResult.load(out)
+    assert not res.complete
+    r = res.series["surface_stretch_ratio"]
+    assert r[-1] > 2.4 and np.all(r[:-1] <= 2.4)
+    assert f"{res.time_h[-1]:.5g}" in words
 
 
 def test_cli_reports_the_windows(tmp_path, capsys):

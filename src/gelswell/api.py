@@ -13,8 +13,7 @@ import sys
 from pathlib import Path
 
 from gelswell.errors import ParameterError
-from gelswell.geometry.radial import CREASE_SWELLING_RATIO, creasing
-from gelswell.model import equilibrium, timescale
+from gelswell.model import equilibrium, stability, timescale
 from gelswell.model.parameters import Numerics, Parameters
 from gelswell.results import SwellingResult, checkpoint, outdir
 
@@ -50,17 +49,24 @@ def end_tau(params: Parameters, *, t_end: float | None = None, hours: float | No
 MIN_FIRST_STEP = 1e-100
 
 
-def _check_creasing(params: Parameters, J_inf: float) -> None:
-    """A gel on a mesh that swells beyond the creasing threshold is refused: its surface
-    creases, and the symmetric solution, the only one computed, is unstable there (the 2-D
-    or 3-D Newton iteration fails once the mesh resolves the creases; docs/meshes.md)."""
-    words = creasing(params.geometry.on_mesh, J_inf / params.material.J0)
-    if words is None:
+
+def _check_jump(params: Parameters) -> None:
+    """A mesh run whose bath potential jumps at t = 0+ is refused when its surface starts
+    beyond the creasing threshold (equilibrium.jump_surface_ratio, exact at t = 0+): it
+    would stop at its first step, or its first step would have no discrete solution.  With a
+    ramp (numerics.bath_ramp) the run watches its own surface instead (docs/stability.md)."""
+    if not params.geometry.on_mesh or params.numerics.bath_ramp > 0:
+        return
+    r0 = equilibrium.jump_surface_ratio(params)
+    if r0 <= stability.CREASE_RATIO:
         return
     raise ParameterError(
-        f"geometry.shape = {params.geometry.shape!r} is refused for these parameters: {words}; "
-        f"start preswollen (material.J0 >= {J_inf / CREASE_SWELLING_RATIO:.3g}) or use a 1-D "
-        "shape (docs/meshes.md).")
+        f"geometry.shape = {params.geometry.shape!r} is refused for these parameters: just "
+        f"after immersion the surface layer, held in plane by the dry core, has the stretch "
+        f"ratio {r0:.3g}, beyond the creasing threshold {stability.CREASE_RATIO:g}, where the "
+        "surface creases and the symmetric solution is not the physical one; start "
+        "preswollen (larger material.J0), ramp the bath (numerics.bath_ramp, and the run "
+        "stops if its surface crosses the threshold) or use a 1-D shape (docs/stability.md).")
 
 
 def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: float) -> None:
@@ -78,7 +84,7 @@ def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: 
             "numerics.bath_ramp is not allowed with solver fd: the reduced solver makes the "
             "jump at t = 0+ of the model (the ramp is a fem start-up option).")
     eq = equilibrium.solve(params)
-    _check_creasing(params, eq.J)
+    _check_jump(params)
     if params.material.J0 >= eq.J:
         raise ParameterError(
             f"material.J0 = {params.material.J0!r} is not allowed for these parameters: it is "
@@ -110,6 +116,12 @@ def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: 
                 f"numerics.{key} = {getattr(num, key)!r} sets the adaptive steps, which "
                 "numerics.stepping = 'geometric' does not use: set numerics.n_steps (now "
                 f"{num.n_steps}) instead, or numerics.stepping = 'adaptive'.")
+    _check_unused(params, solver)
+
+
+def _check_unused(params: Parameters, solver: str) -> None:
+    """Refuse a numerics value the run would ignore."""
+    num = params.numerics
     if solver == "fd" and num.n_elements != Numerics().n_elements:
         raise ParameterError(
             f"numerics.n_elements = {num.n_elements!r} sets the FEM mesh, which the fd solver "
@@ -118,6 +130,11 @@ def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: 
         raise ParameterError(
             f"numerics.fd_points = {num.fd_points!r} sets the fd solver's grid, which the fem "
             f"solver does not use: set numerics.n_elements (now {num.n_elements}) instead.")
+    if not params.geometry.on_mesh and num.on_instability != Numerics().on_instability:
+        raise ParameterError(
+            f"numerics.on_instability = {num.on_instability!r} applies to mesh runs, which "
+            "stop where their surface creases; a 1-D run never stops for it and reports its "
+            "windows above the thresholds (docs/stability.md).")
 
 
 def _out_bytes(params: Parameters, solver: str) -> int:

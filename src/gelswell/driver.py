@@ -65,6 +65,10 @@ class Solver(Stepper, Protocol):
     def annotate(self, res: SwellingResult) -> None:
         """Add the solver's notes (warnings, stats) to a result."""
 
+    def verdict(self, tau: float) -> str | None:
+        """Why the run must stop after the state just observed at ``tau`` (the same on every
+        rank), or None."""
+
     def give_up(self, tau: float, dt: float, reason: str, where: str) -> str:
         """The sentence of a run that stopped after its last step halving."""
 
@@ -133,6 +137,9 @@ class Run:
     # ---- the listener of the step loop ----
     def accepted(self, tau: float) -> None:
         self.recorder.record(tau, **self.solver.observe(tau))
+        why = self.solver.verdict(tau)
+        if why is not None:
+            raise SolverFailure(why)
         if self.bar is not None:
             self.bar.update(1)
         if (self.schedule.damp_ringing and not self.schedule.adaptive

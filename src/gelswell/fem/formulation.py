@@ -19,6 +19,7 @@ from gelswell.fem import compat, meshes
 from gelswell.fem.post import Post
 from gelswell.fem.post_mesh import MeshPost
 from gelswell.model import constitutive as cl
+from gelswell.model import stability
 
 
 def surface_cell(n_cells: int, grading: float) -> float:
@@ -107,6 +108,10 @@ class Radial:
     def annotate(self, stepper, res) -> None:
         pass
 
+    def verdict(self, stepper, tau: float) -> str | None:
+        """A 1-D run reports its windows and never stops for them."""
+        return None
+
     def first_step(self, stepper) -> float:
         """The first step of adaptive runs: ``numerics.first_step``, but at least the
         surface cell's thickness squared (tau units; at most 1e-3 of the end time).  A
@@ -188,6 +193,7 @@ class Mesh:
         s = stepper.post.surface()
         extra = {k: v for k, v in s.items() if k.startswith("stretch_")}
         extra["surface_stress_extreme_Pa"] = stepper.post.extreme_stress(tau)
+        extra["surface_stretch_ratio"] = stepper.post.surface_ratio(tau)
         return dict(stretch=s["stretch"], J_surface=s["J_surface"], uptake=s["uptake"],
                     flux_integral=stepper.flux_consistent, stress_Pa=s["stress_Pa"],
                     extra=extra)
@@ -199,8 +205,11 @@ class Mesh:
         ext = dict(stepper.post.extreme)
         if ext["time_tau"] is not None:
             ext["time_h"] = ext["time_tau"] * stepper.seconds_per_tau / 3600.0
+        rmax = dict(stepper.post.ratio_max)
+        if rmax["time_tau"] is not None:
+            rmax["time_h"] = rmax["time_tau"] * stepper.seconds_per_tau / 3600.0
         res.stats.update(mesh=stepper.params.geometry.mesh, dofs=stepper.post.dofs(),
-                         surface_stress_extreme=ext)
+                         surface_stress_extreme=ext, surface_stretch_ratio_max=rmax)
         if stepper.params.membrane.present:
             res.warnings.append(
                 "equilibrium_stretch (and the paper time scale) are those of the sphere of dry "
@@ -209,6 +218,25 @@ class Mesh:
 
     def first_step(self, stepper) -> float:
         return float(stepper.num.first_step)
+
+    def verdict(self, stepper, tau: float) -> str | None:
+        """Stop a run whose bath's stretch ratio has crossed the creasing threshold
+        (``numerics.on_instability = stop``); ``warn`` records it once and goes on."""
+        value, at = stepper.post.ratio_now
+        if value <= stability.CREASE_RATIO or stepper.crossed is not None:
+            return None
+        hours = tau * stepper.seconds_per_tau / 3600.0
+        where = ", ".join(f"{x:.3g}" for x in at) if at is not None else "?"
+        words = (f"the bath's surface stretch ratio reached {value:.3g} at t = {hours:.6g} h "
+                 f"at ({where}), beyond the creasing threshold {stability.CREASE_RATIO:g} "
+                 "(docs/stability.md): the surface creases there and the symmetric solution "
+                 "this run computes is no longer the physical one")
+        stepper.crossed = words
+        if stepper.num.on_instability == "warn":
+            return None
+        return (words + "; the run stopped, its outputs are kept (a preswollen gel, larger "
+                "material.J0, or a slower numerics.bath_ramp keeps the ratio lower; "
+                "numerics.on_instability = warn runs on at the user's risk).")
 
 
 RADIAL, MESH = Radial(), Mesh()

@@ -54,11 +54,15 @@ class MeshPost:
         self.f_step_inflow = compat.form(ufl.action(prob.residual_solvent, self.phi_b))
         self.sigma_nn = self._normal_stress(u, p, c)
         self.f_stress = compat.form(self.sigma_nn * wgt * ds)
+        self.ratio = self._stretch_ratio(u)
         self._lumping_setup(ds)
         self._points_setup()
         self._fields_setup(u, mu, p, c)
         self.coord = None
         self.extreme = {"value_Pa": 0.0, "at": None, "time_tau": None}
+        #: the largest surface stretch ratio over the run, where and when
+        self.ratio_max = {"value": 0.0, "at": None, "time_tau": None}
+        self.ratio_now = (1.0, None)
 
     def scalar(self, f) -> float:
         return compat.assemble_scalar(self.comm, f)
@@ -71,11 +75,22 @@ class MeshPost:
         n = self.geom.current_normal(u)
         return ufl.dot(n, ufl.dot(sigma, n))
 
+    def _stretch_ratio(self, u):
+        """r = lambda_n / min(lambda_a, lambda_b) on the bath (docs/stability.md): the
+        in-plane stretches from the surface invariants l_a^2 + l_b^2 and l_a l_b, the normal
+        one lambda_n = J / (l_a l_b)."""
+        I1s, Js = self.geom.surface_invariants(u)
+        disc = ufl.max_value(I1s**2 / 4 - Js**2, 0.0)
+        lam_min2 = ufl.max_value(I1s / 2 - ufl.sqrt(disc), 1e-12)
+        return self.geom.J(u) / Js / ufl.sqrt(lam_min2)
+
     def _lumping_setup(self, ds) -> None:
         self.V1 = compat.scalar_space(self.prob.msh, 1)
         q = ufl.TestFunction(self.V1)
         self.f_lump_num = compat.form(self.sigma_nn * q * ds)
         self.b_num = compat.create_vector(self.f_lump_num)
+        self.f_lump_ratio = compat.form(self.ratio * q * ds)
+        self.b_ratio = compat.create_vector(self.f_lump_ratio)
         f_area = compat.form(q * ds)
         den = compat.create_vector(f_area)
         self._assemble(den, f_area)
@@ -166,6 +181,26 @@ class MeshPost:
         _, value, at = max(self.comm.allgather(local), key=lambda t: t[0])
         if abs(value) >= abs(self.extreme["value_Pa"]):
             self.extreme = {"value_Pa": value, "at": at, "time_tau": tau}
+        return value
+
+    def surface_ratio(self, tau: float) -> float:
+        """The largest surface stretch ratio over the bath now (lumped onto its vertices like
+        the normal stress); remembers where it is (:attr:`ratio_now`) and the largest over
+        the run (:attr:`ratio_max`)."""
+        self._assemble(self.b_ratio, self.f_lump_ratio)
+        vals = np.zeros(len(self.den))
+        on = self.den > 0
+        vals[on] = self._local(self.b_ratio)[on] / self.den[on]
+        own = self.on_bath
+        if len(own):
+            k = own[np.argmax(vals[own])]
+            local = (float(vals[k]), self.x1[k, : self.geom.gdim].tolist())
+        else:
+            local = (-np.inf, None)
+        value, at = max(self.comm.allgather(local), key=lambda t: t[0])
+        self.ratio_now = (value, at)
+        if value > self.ratio_max["value"]:
+            self.ratio_max = {"value": value, "at": at, "time_tau": tau}
         return value
 
     def step_inflow(self) -> float:

@@ -29,7 +29,6 @@ from gelswell.fem.snes import (
     petsc_error_sentence,
     snes_parts,
 )
-from gelswell.geometry.radial import creasing
 from gelswell.model import equilibrium
 from gelswell.model.parameters import Parameters, from_dict
 from gelswell.stepping import (
@@ -136,10 +135,9 @@ class FemStepper:
         self.snes, self.guard = self.solver.snes, self.solver.guard
         self.x = compat.petsc_vec(self.prob.w)
         self.form = self.prob.form
-        self.on_mesh = self.prob.geom.on_mesh     # (the creasing hint)
+        self.crossed = None        # the words of the bath's crossing of the creasing threshold
         eq = equilibrium.solve(params)
         self.equilibrium_stretch = eq.stretch
-        self.swelling = eq.J / params.material.J0     # J_inf / J0 (the creasing hint)
         # the size of the displacement field over the run (error_norm): the final one
         self.norm = DisplacementNorm(built, comm, abs(eq.stretch - 1.0))
         self.adaptive = self.num.stepping == "adaptive"
@@ -173,6 +171,9 @@ class FemStepper:
 
     def annotate(self, res) -> None:
         self.form.annotate(self, res)
+        if self.crossed is not None and self.num.on_instability == "warn":
+            res.warnings.append(self.crossed + " (numerics.on_instability = warn: the run went "
+                                "on, at the user's risk).")
 
     # ---- the stepper ----
     def solve_step(self, tau, dt, th, guess, may_merge):
@@ -254,13 +255,12 @@ class FemStepper:
                 + ("a smaller numerics.first_step, "
                    if self.first_step == self.num.first_step else "")
                 + ("a smaller numerics.time_tol" if self.adaptive else "more numerics.n_steps")
-                + " or a finer mesh " + self.form.refine + self._crease_hint())
+                + " or a finer mesh " + self.form.refine)
 
-    def _crease_hint(self) -> str:
-        words = creasing(self.on_mesh, self.swelling)
-        return "" if words is None else (
-            f" {words[0].upper()}{words[1:]}; a preswollen gel, larger material.J0, stays "
-            "below it (docs/meshes.md).")
+    def verdict(self, tau: float) -> str | None:
+        """Why the run must stop after the state just observed (a mesh run whose surface
+        creases), or None."""
+        return self.form.verdict(self, tau)
 
     def _first_step(self) -> float:
         """The first step (the formulation's: a 1-D adaptive run's is at least its surface

@@ -31,7 +31,7 @@ import ufl
 
 from gelswell.geometry.meshed import MESH_SHAPES
 from gelswell.model import constitutive as cl
-from gelswell.model.shapes import CREASE_SWELLING_RATIO, SHAPES, Shape1D, shape
+from gelswell.model.shapes import SHAPES, Shape1D, shape
 
 
 class RadialShape:
@@ -176,18 +176,6 @@ class RadialShape:
         return self.desc.warnings(final_J)
 
 
-def creasing(on_mesh: bool, swelling: float) -> str | None:
-    """For a gel on a 2-D or 3-D mesh that swells ``swelling`` = J_inf/J0-fold beyond
-    :data:`CREASE_SWELLING_RATIO`: the words saying so (its surface creases, which the
-    symmetric solution cannot follow; docs/meshes.md); None otherwise (a 1-D shape has no
-    surface to crease, and a gel below the threshold keeps a smooth one)."""
-    if not on_mesh or swelling <= CREASE_SWELLING_RATIO:
-        return None
-    return (f"the gel swells J_inf/J0 = {swelling:.3g}-fold, beyond the creasing threshold of "
-            f"a swelling surface layer (about {CREASE_SWELLING_RATIO:g}), where its surface "
-            "creases and the symmetric solution gelswell computes is unstable in 2-D and 3-D")
-
-
 def shape_of(params):
     """The shape of ``params.geometry.shape`` (a RadialShape of its description in
     :data:`gelswell.model.shapes.SHAPES`, or a MeshShape of :mod:`gelswell.geometry.meshed`),
@@ -198,4 +186,4 @@ def shape_of(params):
     return MESH_SHAPES[params.geometry.shape](l0)
 
 
-__all__ = ["RadialShape", "shape_of", "creasing", "CREASE_SWELLING_RATIO"]
+__all__ = ["RadialShape", "shape_of"]

@@ -132,6 +132,35 @@ def equilibrium_stretch(c: cl.Coefficients, lam_max: float = 1e3, shape: str = "
     return float(lam)
 
 
+def jump_surface_ratio(params: Parameters) -> float:
+    """The bath face's stretch ratio lambda_n / lambda_t just after the jump of the bath's
+    potential at t = 0+ (docs/stability.md): the surface layer swells at once to mu = 0
+    while the dry core still holds it at the prepared stretch l0 in plane, under the
+    membrane's pressure at l0 (the sphere's: a mesh's reference shape).  Its normal stretch
+    lambda solves mu_mix(l0^2 lambda) + sigma'_n(lambda, l0, l0) + P_m(l0) = 0 (a layer
+    bonded at l0 under that pressure); the ratio is lambda / l0.  The 1-D runs' largest
+    ratio is this to 2e-3 (tests/test_stability.py)."""
+    c = cl.Coefficients.from_parameters(params)
+    l0 = params.material.J0 ** (1.0 / 3.0)
+    slab = shapes.shape("slab", l0)
+    P = float(shapes.shape("sphere", l0).membrane_pressure(l0, c))
+
+    def f(lam):
+        J = slab.homogeneous_J(lam)
+        return cl.mu_mix(J, c) + _effective(slab, lam, lam, J, c) + P
+
+    lo = (1.0 + 1e-12) / l0**2
+    grid = lo * np.geomspace(1.0, 1e4, 2000)
+    with np.errstate(all="ignore"):
+        vals = np.asarray(f(grid), dtype=float)
+    k = np.nonzero((vals[:-1] < 0) & (vals[1:] >= 0))[0]
+    if k.size == 0:
+        raise EquilibriumError("no state of the surface layer at t = 0+ balances mixing, "
+                               "network and membrane for these parameters.")
+    lam = brentq(f, grid[k[0]], grid[k[0] + 1], xtol=1e-14, rtol=1e-14)
+    return float(lam / l0)
+
+
 def solve(params: Parameters) -> EquilibriumState:
     """The final homogeneous state of ``params``, SI units (kept for the last parameter
     sets: a run asks for it three times, about 1 ms each)."""

@@ -201,6 +201,8 @@ class Numerics:
     #                              block preconditioner, fem/blockpc.py) or "auto": direct below
     iterative_dofs: int = 100000  # unknowns, the block preconditioner from there (the measured
     #                              crossover, docs/performance.md section 6)
+    on_instability: str = "stop"  # meshes: "stop" (exit 3) when the bath's stretch ratio
+    #                              passes the creasing threshold, "warn": go on (docs/stability.md)
 
     def __post_init__(self) -> None:
         for name in ("n_elements", "degree_u", "degree_mu", "quadrature_degree", "n_steps",
@@ -222,10 +224,6 @@ class Numerics:
             raise ParameterError(
                 f"numerics.theta = {self.theta!r} is not allowed: it must lie in [0.5, 1] "
                 "(0.5 Crank-Nicolson, 1 backward Euler).")
-        if self.stepping not in STEPPINGS:
-            raise ParameterError(
-                f"numerics.stepping = {self.stepping!r} is not allowed: choose 'adaptive' or "
-                "'geometric'.")
         _finite("numerics.time_tol", self.time_tol)
         if not 0.0 < self.time_tol < 1.0:
             raise ParameterError(
@@ -236,14 +234,21 @@ class Numerics:
             raise ParameterError(
                 f"numerics.max_step_ratio = {self.max_step_ratio!r} is not allowed: it must lie "
                 "in (0, 10] (the longest adaptive step as a fraction of the time reached).")
-        if self.linear_solver not in LINEAR_SOLVERS:
-            raise ParameterError(
-                f"numerics.linear_solver = {self.linear_solver!r} is not allowed: choose 'auto', "
-                "'direct' or 'iterative' (docs/meshes.md).")
-        if self.time_scale not in TIME_SCALES:
-            raise ParameterError(
-                f"numerics.time_scale = {self.time_scale!r} is not allowed: choose 'paper' or "
-                "'physical'.")
+        for name, (allowed, words) in _CHOICES.items():
+            if getattr(self, name) not in allowed:
+                raise ParameterError(f"numerics.{name} = {getattr(self, name)!r} is not "
+                                     f"allowed: {words}")
+
+
+#: the numerics fields with a fixed set of values: name -> (values, what to choose)
+_CHOICES = {
+    "stepping": (STEPPINGS, "choose 'adaptive' or 'geometric'."),
+    "linear_solver": (LINEAR_SOLVERS, "choose 'auto', 'direct' or 'iterative' "
+                                      "(docs/meshes.md)."),
+    "time_scale": (TIME_SCALES, "choose 'paper' or 'physical'."),
+    "on_instability": (("stop", "warn"), "choose 'stop' (a mesh run stops where its surface "
+                                         "creases) or 'warn'."),
+}
 
 
 SECTIONS = {"material": Material, "geometry": Geometry, "membrane": Membrane, "numerics": Numerics}

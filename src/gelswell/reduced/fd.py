@@ -375,6 +375,9 @@ class FdStepper:
     def annotate(self, res) -> None:
         pass
 
+    def verdict(self, tau) -> str | None:
+        return None          # a 1-D run reports its surface windows, never stops for them
+
     def state(self) -> tuple[dict, dict]:
         values = {"flux_integral": self.flux_integral, "dt_prev": self.dt_prev,
                   "newton_iterations": self.newton_iterations, "rejections": self.rejections}
