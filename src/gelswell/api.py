@@ -8,13 +8,14 @@
 from __future__ import annotations
 
 import importlib
+import inspect
 import math
 import sys
 from pathlib import Path
 
 from gelswell.errors import ParameterError
 from gelswell.model import equilibrium, stability, timescale
-from gelswell.model.parameters import Numerics, Parameters
+from gelswell.model.parameters import Numerics, Parameters, require
 from gelswell.results import SwellingResult, checkpoint, outdir
 
 #: solver name -> module implementing ``solve(params, tau_end, *, seconds_per_tau, ...)``
@@ -28,6 +29,11 @@ def end_tau(params: Parameters, *, t_end: float | None = None, hours: float | No
     if sum(given) > 1:
         raise ParameterError("give only one of t_end (s), hours and tau_end.")
     spt = timescale.time_unit_s(params)
+    if not (math.isfinite(spt) and spt > 0):
+        raise ParameterError(
+            f"the time unit a^2/D = {spt!r} s of these parameters is not a positive number in "
+            f"double precision: geometry.a = {params.geometry.a!r} m and material.D0 = "
+            f"{params.material.D0!r} m^2/s are out of range.")
     if hours is not None:
         if not (isinstance(hours, (int, float)) and math.isfinite(hours) and hours > 0):
             raise ParameterError(f"the end time {hours!r} h is not allowed: it must be a "
@@ -161,6 +167,7 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
     (:func:`gelswell.driver.check_ringing`).
     Returns a :class:`SwellingResult`.
     """
+    require(params, "gelswell.simulate")
     if solver not in SOLVERS:
         raise ParameterError(
             f"unknown solver {solver!r}: choose one of " + ", ".join(SOLVERS) + ".")
@@ -169,9 +176,18 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
     check_run(params, solver, tau, spt)
     if solver == "fd":
         options.setdefault("n_points", params.numerics.fd_points)
+    module = importlib.import_module(SOLVERS[solver])
+    sig = inspect.signature(module.solve).parameters
+    known = set(sig) - {"params", "tau_end", "seconds_per_tau", "out_dir", "progress", "comm",
+                        "ringing_check"}
+    open_ended = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in sig.values())
+    unknown = [] if open_ended else sorted(set(options) - known)
+    if unknown:
+        raise ParameterError(f"gelswell.simulate(solver={solver!r}) has no option "
+                             + ", ".join(repr(k) for k in unknown) + ": its options are "
+                             + ", ".join(sorted(known)) + ".")
     if out_dir is not None:
         outdir.prepare(out_dir, need_bytes=_out_bytes(params, solver), comm=comm)
-    module = importlib.import_module(SOLVERS[solver])
     return module.solve(params, tau, seconds_per_tau=spt, out_dir=out_dir, progress=progress,
                         comm=comm, ringing_check=True, **options)
 

@@ -90,6 +90,8 @@ MAX_STEP_RATIO = 0.5
 #: an output time this close beyond a proposed step (as a fraction of it) is taken in one step
 STRETCH = 0.2
 #: Newton failures that a first step may answer by doubling itself (the FEM's MERGE)
+#: accepted adaptive steps in a row that may each need a halving before the run gives up
+MAX_CRAWL = 100
 MAX_MERGES = 20
 
 
@@ -360,6 +362,8 @@ class _Adaptive:
             self.times = [float(t) for t in start["times"]]
             self.states = [np.array(x) for x in start["states"]]
         self.failures = self.merges = 0
+        self.halved = False         # the step being tried was halved after a Newton failure
+        self.crawl = 0              # accepted steps in a row that each needed a halving
 
     def position(self) -> dict:
         return {"tau": self.tau, "dt": self.dt, "steps_done": self.done,
@@ -382,6 +386,10 @@ class _Adaptive:
         it is to be tried again."""
         from gelswell.errors import SolverFailure
         step, landing = self._step()
+        if not self.tau + step > self.tau:
+            # halved below the resolution of the time reached: no step can be taken
+            raise SolverFailure(self.give_up(self.tau, step, "the step fell below the "
+                                             "resolution of the time reached"))
         th = 1.0 if self.done < self.n_be else self.theta
         order = 1 if th == 1.0 else 2
         need = order + 1
@@ -420,6 +428,7 @@ class _Adaptive:
         if self.failures > self.max_cutbacks:
             raise SolverFailure(self.give_up(self.tau, step, reason)) from None
         self.counts.cutbacks += 1
+        self.halved = True
         if self.done < 2:
             self.first_step = step / 2
         else:
@@ -436,6 +445,13 @@ class _Adaptive:
         self.dt = step * max(SHRINK_MIN, SAFETY * err ** (-1.0 / order))
 
     def _accept(self, step, th, landing, x_new, err, order):
+        from gelswell.errors import SolverFailure
+        self.crawl = self.crawl + 1 if self.halved else 0
+        self.halved = False
+        if self.crawl > MAX_CRAWL:
+            raise SolverFailure(self.give_up(
+                self.tau, step, f"{MAX_CRAWL} steps in a row each needed a halving: the run "
+                "crawls on steps that Newton barely solves"))
         self.failures = 0
         self.stepper.commit(self.tau, step, th)
         self.tau = float(self.stops[self.next_stop]) if landing else self.tau + step

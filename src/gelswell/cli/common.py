@@ -26,9 +26,11 @@ class Parser(argparse.ArgumentParser):
 
 
 def add_param_args(p: argparse.ArgumentParser, default_preset: str | None = "free") -> None:
-    """--preset, --config and --set (applied in this order)."""
-    p.add_argument("--preset", default=default_preset, metavar="NAME",
+    """--preset, --config and --set (applied in this order).  The preset's default is
+    applied by :func:`params_from_args`, so that a command can tell whether one was given."""
+    p.add_argument("--preset", default=None, metavar="NAME",
                    help="parameter preset: " + ", ".join(PRESETS) + f" (default: {default_preset})")
+    p.set_defaults(default_preset=default_preset)
     p.add_argument("--config", metavar="FILE", help="TOML file with [material], [geometry], "
                    "[membrane], [numerics] tables, applied after the preset")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", dest="set",
@@ -42,7 +44,17 @@ def params_from_args(args):
                              + ".")
     if args.config is not None and not args.config.strip():
         raise ParameterError("--config '' is not allowed: give the path of a TOML file.")
-    return load(args.preset, args.config, parse_set(args.set))
+    name = args.preset if args.preset is not None else getattr(args, "default_preset", "free")
+    return load(name, args.config, parse_set(args.set))
+
+
+def out_arg(value, default: Path) -> Path:
+    """The --out folder: ``default`` when not given; an empty name is refused."""
+    if value is None:
+        return default
+    if not str(value).strip():
+        raise ParameterError("--out '' is not allowed: give the name of a folder.")
+    return Path(value)
 
 
 def progress_wanted(args) -> bool:

@@ -9,6 +9,7 @@ from gelswell.cli.common import (
     EXIT_NOT_CONVERGED,
     add_param_args,
     check_out,
+    out_arg,
     params_from_args,
 )
 from gelswell.errors import ParameterError
@@ -66,7 +67,7 @@ def cmd_fit(args) -> int:
     curves = [read_data_arg(arg) for arg in args.data]
     bounds = parse_bounds(args.bounds)
     opts = parse_solver_options(args.solver_option)
-    out = check_out(args.out)
+    out = check_out(out_arg(args.out, None))
     say = None if args.quiet else (lambda msg: print("  " + msg, flush=True))
     if not args.quiet:
         print(f"fitting {', '.join(k.label for k in keys)} to {len(curves)} curve(s) "

@@ -7,7 +7,7 @@ import math
 import re
 from pathlib import Path
 
-from gelswell.cli.common import check_out
+from gelswell.cli.common import check_out, out_arg
 from gelswell.errors import ParameterError
 from gelswell.reduced import tanaka_fillmore as tf
 from gelswell.reduced.tanaka_fillmore import check_non_negative, check_positive
@@ -98,8 +98,7 @@ def _cmd_simulate(args) -> int:
                              check_positive("--final-radius", args.final_radius, " m"),
                              check_positive("--D", args.D, " m^2/s"), shear_ratio=s,
                              membrane_ratio=e, bulk_modulus=K)
-    out = check_out(Path(args.out) if args.out else Path("results") / "linear",
-                    clear_run_files=True)
+    out = check_out(out_arg(args.out, Path("results") / "linear"), clear_run_files=True)
     res = tf.solve_tf(params, hours=args.hours, method=args.method, n_elements=args.elements,
                       n_steps=args.steps)
     res.save(out)
@@ -148,8 +147,8 @@ def _cmd_fit(args) -> int:
             raise ParameterError(f"{name} does not apply with --fit (the fit determines the "
                                  "membrane ratio with --constrained).")
     t, lam, meta = tf_fit.read_stretch_history(args.fit)
-    if args.out:
-        check_out(args.out)
+    if args.out is not None:
+        check_out(out_arg(args.out, None))
     s, _, K = _moduli_ratios(args)
     a0, a, unit, note = _fit_radii(args, lam, meta)
     fit = tf_fit.fit_tf(t, lam, a0, a, constrained=args.constrained, shear_ratio=s,

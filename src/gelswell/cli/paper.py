@@ -6,14 +6,14 @@ import sys
 import time
 from pathlib import Path
 
-from gelswell.cli.common import EXIT_NOT_CONVERGED, check_out
+from gelswell.cli.common import EXIT_NOT_CONVERGED, check_out, out_arg
 from gelswell.errors import SolverFailure
 from gelswell.mpi import is_root
 from gelswell.studies.paper import make_paper
 
 
 def cmd_paper(args) -> int:
-    out = check_out(args.out)
+    out = check_out(out_arg(args.out, None))
     t0 = time.perf_counter()
     try:
         made = make_paper(out, quick=args.quick, progress=not args.quiet,

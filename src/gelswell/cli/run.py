@@ -10,6 +10,7 @@ from gelswell.cli.common import (
     add_param_args,
     check_compiler_cache,
     mpi_comm,
+    out_arg,
     params_from_args,
     progress_wanted,
 )
@@ -19,9 +20,12 @@ from gelswell.mpi import is_root
 
 
 def cmd_resume(args) -> int:
-    given = [name for name, v in (("--set", args.set), ("--config", args.config),
-                                  ("--hours", args.hours), ("--time-scale", args.time_scale),
-                                  ("--out", args.out)) if v]
+    given = [name for name, v in (("--preset", args.preset is not None),
+                                  ("--set", args.set), ("--config", args.config is not None),
+                                  ("--hours", args.hours is not None),
+                                  ("--time-scale", args.time_scale),
+                                  ("--out", args.out is not None),
+                                  ("--no-fields", args.no_fields)) if v]
     if args.solver != "fem":
         given.append("--solver")
     if given:
@@ -60,7 +64,7 @@ def cmd_run(args) -> int:
     params = params_from_args(args)
     if args.time_scale:
         params = params.with_values({"numerics.time_scale": args.time_scale})
-    out = Path(args.out) if args.out else Path("results") / params.name
+    out = out_arg(args.out, Path("results") / params.name)
     if args.solver == "fem":
         check_compiler_cache()
     try:

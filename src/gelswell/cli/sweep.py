@@ -8,6 +8,7 @@ from gelswell.cli.common import (
     EXIT_NOT_CONVERGED,
     add_param_args,
     check_out,
+    out_arg,
     params_from_args,
 )
 from gelswell.errors import ParameterError
@@ -35,8 +36,7 @@ def cmd_sweep(args) -> int:
         raise ParameterError(f"--jobs {args.jobs} cannot be combined with mpirun -n "
                              f"{comm.size}: under mpirun the cases are split across the ranks, "
                              "so drop --jobs.")
-    out = check_out(Path(args.out) if args.out else
-                    Path("results") / f"sweep-{params.name}-{args.param}")
+    out = check_out(out_arg(args.out, Path("results") / f"sweep-{params.name}-{args.param}"))
     sweep = run_sweep(params, args.param, values, solver=args.solver, out=out, jobs=args.jobs,
                       comm=comm, hours=args.hours, tau_end=args.tau_end,
                       progress=not args.quiet, plots=not args.no_plots)

@@ -30,7 +30,7 @@ from scipy.optimize import brentq
 from ..errors import EquilibriumError
 from . import constitutive as cl
 from . import shapes
-from .parameters import Parameters
+from .parameters import Parameters, require
 
 #: the 1-D shapes (:data:`gelswell.model.shapes.SHAPES`)
 SHAPES = tuple(shapes.SHAPES)
@@ -164,6 +164,7 @@ def jump_surface_ratio(params: Parameters) -> float:
 def solve(params: Parameters) -> EquilibriumState:
     """The final homogeneous state of ``params``, SI units (kept for the last parameter
     sets: a run asks for it three times, about 1 ms each)."""
+    require(params, "gelswell.equilibrium_state")
     try:
         hash(params)
     except TypeError:   # unhashable parameters (a hand-made object): solve afresh

@@ -30,6 +30,8 @@ SHAPES = RADIAL_SHAPES + MESH_SHAPES
 AXIAL = ("held",)
 TIME_SCALES = ("paper", "physical")
 STEPPINGS = ("adaptive", "geometric")
+#: the largest permeability exponent (J^beta overflows double precision beyond ~J = 1e15)
+MAX_BETA = 20.0
 #: numerics.linear_solver: the Newton systems of mesh runs (fem/snes.py, docs/meshes.md)
 LINEAR_SOLVERS = ("auto", "direct", "iterative")
 
@@ -75,6 +77,11 @@ class Material:
             _finite(f"material.{name}", getattr(self, name))
         for name in ("beta", "delta"):
             _non_negative(f"material.{name}", getattr(self, name))
+        if self.beta > MAX_BETA:
+            raise ParameterError(
+                f"material.beta = {self.beta!r} is not allowed: it must lie in [0, {MAX_BETA:g}] "
+                "(the permeability exponent of eq. 15, 1.5 in the paper; J^beta must stay "
+                "finite for the swelling ratios of a run).")
         _finite("material.J0", self.J0)
         for kind in ("permeability", "mixing", "network"):
             name = getattr(self, kind)
@@ -216,8 +223,16 @@ class Numerics:
             if not (isinstance(v, int) and not isinstance(v, bool) and v >= 0):
                 raise ParameterError(
                     f"numerics.{name} = {v!r} is not allowed: it must be a non-negative integer.")
+        self._check_reals()
+
+    def _check_reals(self) -> None:
         for name in ("grading", "first_step", "snes_rtol", "snes_atol", "log_floor"):
             _positive(f"numerics.{name}", getattr(self, name))
+        for name, most in (("snes_rtol", 1e-4), ("snes_atol", 1e-6), ("n_profiles", 1000)):
+            if getattr(self, name) > most:
+                raise ParameterError(
+                    f"numerics.{name} = {getattr(self, name)!r} is not allowed: it must be at "
+                    f"most {most:g} (" + _WHY_AT_MOST[name] + ").")
         _non_negative("numerics.bath_ramp", self.bath_ramp)
         _finite("numerics.theta", self.theta)
         if not 0.5 <= self.theta <= 1.0:
@@ -230,15 +245,24 @@ class Numerics:
                 f"numerics.time_tol = {self.time_tol!r} is not allowed: it must lie between 0 "
                 "and 1 (a relative error per step; about 1e-4 gives 1e-4 in the stretch).")
         _finite("numerics.max_step_ratio", self.max_step_ratio)
-        if not 0.0 < self.max_step_ratio <= 10.0:
+        if not 1e-6 <= self.max_step_ratio <= 10.0:
             raise ParameterError(
                 f"numerics.max_step_ratio = {self.max_step_ratio!r} is not allowed: it must lie "
-                "in (0, 10] (the longest adaptive step as a fraction of the time reached).")
+                "in [1e-6, 10] (the longest adaptive step as a fraction of the time reached).")
         for name, (allowed, words) in _CHOICES.items():
             if getattr(self, name) not in allowed:
                 raise ParameterError(f"numerics.{name} = {getattr(self, name)!r} is not "
                                      f"allowed: {words}")
 
+
+#: why a numerics value has an upper bound
+_WHY_AT_MOST = {
+    "snes_rtol": "a looser Newton tolerance accepts states that are no solution: the run "
+                 "would end complete and wrong",
+    "snes_atol": "a looser Newton tolerance accepts states that are no solution: the run "
+                 "would end complete and wrong",
+    "n_profiles": "every profile output time rewrites the run's files",
+}
 
 #: the numerics fields with a fixed set of values: name -> (values, what to choose)
 _CHOICES = {
@@ -252,6 +276,16 @@ _CHOICES = {
 
 
 SECTIONS = {"material": Material, "geometry": Geometry, "membrane": Membrane, "numerics": Numerics}
+
+
+def require(params, where: str) -> None:
+    """Refuse, in one sentence, what is not a parameter set where one is needed (a preset's
+    name, a dict, None)."""
+    if not all(hasattr(params, s) for s in SECTIONS):
+        hint = (f" (for the preset {params!r}: gelswell.preset({params!r}))"
+                if isinstance(params, str) else "")
+        raise ParameterError(f"{where} takes a gelswell.Parameters, from gelswell.preset or "
+                             f"gelswell.load, not {type(params).__name__} {params!r:.60}{hint}.")
 
 
 @dataclass(frozen=True)

@@ -288,6 +288,9 @@ class SwellingResult:
     @classmethod
     def load(cls, out_dir: str | Path) -> "SwellingResult":
         """Read back what :meth:`save` wrote."""
+        if not isinstance(out_dir, (str, Path)) or not str(out_dir).strip():
+            raise OutputError(f"SwellingResult.load takes the folder of a run, not "
+                              f"{type(out_dir).__name__} {out_dir!r:.60}.")
         out = Path(out_dir)
         hist = read_history_csv(out / "history.csv")
         summ = json.loads((out / "summary.json").read_text())
