@@ -80,3 +80,62 @@ def test_an_empty_output_folder_is_refused(argv, capsys):
     """--out '' used to be taken as no --out (and wrote into results/free)."""
     rc, _, err = run_cli(argv, capsys)
     assert rc == 2 and "--out '' is not allowed" in one_sentence(err)
+
+
+# ---- files trusted without checking ----
+@pytest.mark.parametrize("damage", ["truncate-history", "edit-summary", "remove-profiles"])
+def test_a_damaged_sweep_case_is_computed_again(damage, capsys, tmp_path):
+    """A truncated cases/*/history.csv used to be reused (sweep.csv: 1.266 instead of
+    1.819, exit 0); case.json now vouches for its files by SHA-256."""
+    argv = ["sweep", "--param", "material.chi0", "--values", "0.49,0.5", "--solver", "fd",
+            "--hours", "1", "--set", "numerics.fd_points=40", "--out", tmp_path / "s"]
+    assert run_cli(argv, capsys)[0] == 0
+    first = (tmp_path / "s" / "sweep.csv").read_text()
+    case = sorted((tmp_path / "s" / "cases").iterdir())[0]
+    if damage == "truncate-history":
+        f = case / "history.csv"
+        f.write_text(f.read_text()[:1500])
+    elif damage == "edit-summary":
+        f = case / "summary.json"
+        f.write_text(f.read_text().replace('"complete": true', '"complete": false'))
+    else:
+        (case / "profiles.npz").unlink()
+    rc, out, _ = run_cli(argv, capsys)
+    assert rc == 0 and "(1 reused from" in out
+    assert (tmp_path / "s" / "sweep.csv").read_text() == first
+
+
+# ---- two runs into one folder ----
+def test_a_second_run_into_a_busy_folder_is_refused(capsys, tmp_path):
+    """Two runs with the same --out used to both exit 0, fields.xdmf and fields.h5 from
+    different runs; the second is now refused before it touches the folder, and the first
+    ends with its own files."""
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "same"
+    first = subprocess.Popen([sys.executable, "-m", "gelswell", "run", "--hours", "20",
+                              "--set", "numerics.time_tol=1e-7", "--out", str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        for _ in range(600):
+            if (out / ".gelswell-lock").exists() or first.poll() is not None:
+                break
+            time.sleep(0.05)
+        rc, _, err = run_cli(["run", "--hours", "1", "--out", out], capsys)
+        assert rc == 2 and "is in use by another gelswell run" in one_sentence(err)
+        assert first.wait(timeout=300) == 0
+    finally:
+        first.kill()
+    res = gelswell.SwellingResult.load(out)
+    assert res.complete and res.time_h[-1] == pytest.approx(20.0)
+    assert not (out / ".gelswell-lock").exists()
+
+
+def test_a_lock_left_by_a_killed_run_is_taken_over(capsys, tmp_path):
+    import socket
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / ".gelswell-lock").write_text(f"{socket.gethostname()} 999999999\n")
+    rc, _, _ = run_cli(["run", "--solver", "fd", "--hours", "0.5", "--out", out], capsys)
+    assert rc == 0 and not (out / ".gelswell-lock").exists()

@@ -13,7 +13,7 @@ import math
 import sys
 from pathlib import Path
 
-from gelswell.errors import ParameterError
+from gelswell.errors import OutputError, ParameterError
 from gelswell.model import equilibrium, stability, timescale
 from gelswell.model.parameters import Numerics, Parameters, require
 from gelswell.results import SwellingResult, checkpoint, outdir
@@ -187,7 +187,7 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
                              + ", ".join(repr(k) for k in unknown) + ": its options are "
                              + ", ".join(sorted(known)) + ".")
     if out_dir is not None:
-        outdir.prepare(out_dir, need_bytes=_out_bytes(params, solver), comm=comm)
+        outdir.prepare(out_dir, need_bytes=_out_bytes(params, solver), comm=comm, take=True)
     return module.solve(params, tau, seconds_per_tau=spt, out_dir=out_dir, progress=progress,
                         comm=comm, ringing_check=True, **options)
 
@@ -202,6 +202,9 @@ def resume(out_dir: str | Path, *, progress: bool = False, comm=None) -> Swellin
     message = outdir.check(out)
     if message:
         raise ParameterError(message)
+    message = outdir.lock(out) if (comm is None or comm.rank == 0) else None
+    if message:
+        raise OutputError(message)
     data = checkpoint.load(out)
     module = importlib.import_module(SOLVERS[data["meta"]["solver"]])
     return module.resume(out, data, progress=progress and sys.stderr.isatty(), comm=comm)

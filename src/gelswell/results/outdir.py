@@ -14,6 +14,7 @@ from __future__ import annotations
 import errno
 import os
 import shutil
+import socket
 import tempfile
 from pathlib import Path
 
@@ -97,17 +98,20 @@ def clear(out: Path, names=RUN_FILES) -> None:
 
 
 def prepare(out_dir, *, need_bytes: int = 0, clear_files=RUN_FILES, comm=None,
-            root_only: bool = True, make: bool = True) -> Path:
+            root_only: bool = True, make: bool = True, take: bool = False) -> Path:
     """Check ``out_dir`` (see :func:`check`) and clear ``clear_files``; every rank of
     ``comm`` (default: the launched ranks) raises the same :class:`OutputError` if it
     cannot be used.  ``root_only``: only rank 0 touches the folder; ``make=False``: a
-    missing folder is not made, only checked to be makeable."""
+    missing folder is not made, only checked to be makeable; ``take``: the folder is
+    locked for this run (:func:`lock`) before anything in it is cleared."""
     out = Path(out_dir)
     message = None
     root = is_root(comm) if comm is not None else _launched_root()
     if root or not root_only:
         try:
             message = check(out, need_bytes, make)
+            if message is None and take:
+                message = lock(out)
             if message is None and clear_files and out.is_dir():
                 clear(out, clear_files)
         except OutputError as exc:
@@ -142,6 +146,62 @@ def write_atomic(path, write, mode: str = "w") -> Path:
     return path
 
 
+#: the lock of a folder a run writes into: "host pid"
+LOCK = ".gelswell-lock"
+
+
+def lock(out: Path) -> str | None:
+    """Take ``out`` for this process (:data:`LOCK`, made exclusively); the sentence why not
+    if a live gelswell run on this host holds it (a lock of a dead process, or of this one,
+    is taken over)."""
+    path = out / LOCK
+    me = f"{socket.gethostname()} {os.getpid()}"
+    for _ in range(2):
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            holder = _holder(path)
+            if holder is None:          # stale, or ours: take it over
+                path.unlink(missing_ok=True)
+                continue
+            return (f"the output folder {str(out)!r} is in use by another gelswell run "
+                    f"(process {holder} on this host): choose another --out, or wait for it "
+                    f"to end (a lock left by a killed run is taken over; {LOCK}).")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(me + "\n")
+        return None
+    return None
+
+
+def _holder(path: Path) -> int | None:
+    """The live process other than this one that holds the lock ``path``, or None."""
+    try:
+        host, pid = path.read_text().split()
+        pid = int(pid)
+    except (OSError, ValueError):
+        return None
+    if host != socket.gethostname() or pid == os.getpid():
+        return None if pid == os.getpid() else pid   # another host's: assume alive
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return None
+    except PermissionError:
+        pass
+    return pid
+
+
+def unlock(out_dir) -> None:
+    """Release this process's lock of ``out_dir`` (rank 0; nothing if it holds none)."""
+    path = Path(out_dir) / LOCK
+    try:
+        host, pid = path.read_text().split()
+        if host == socket.gethostname() and int(pid) == os.getpid():
+            path.unlink()
+    except (OSError, ValueError):
+        pass
+
+
 def reserve(out_dir) -> None:
     """Hold :data:`RESERVE_BYTES` of the disk in ``out_dir/.gelswell-reserve``."""
     try:
@@ -170,4 +230,4 @@ def run_bytes(n_steps: int, n_profiles: int, n_points: int, n_fields: int = 17,
 
 
 __all__ = ["RUN_FILES", "check", "clear", "prepare", "write_atomic", "run_bytes", "reserve",
-           "release"]
+           "release", "lock", "unlock", "LOCK"]

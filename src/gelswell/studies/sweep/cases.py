@@ -3,8 +3,10 @@ cache key, writing and loading a finished case, and running one case into its ro
 
 A case folder ``<cache>/<digest>/`` holds the case's own outputs (``history.csv``,
 ``profiles.npz``, ``summary.json`` of :meth:`SwellingResult.save`, or ``equilibrium.json``)
-and ``case.json``, written last.  It is written into a hidden temporary folder and renamed
-when complete, so a killed sweep never leaves a case that looks finished.
+and ``case.json``, written last, with the SHA-256 of each of those files: a case whose files
+are not the ones it vouches for (changed, truncated, missing) is computed again.  It is
+written into a hidden temporary folder and renamed when complete, so a killed sweep never
+leaves a case that looks finished.
 """
 from __future__ import annotations
 
@@ -165,9 +167,19 @@ def row_fields(result, solver: str) -> tuple[dict, str]:
 
 
 # ------------------------------------------------------------------- files ----
+def _digests(folder: Path) -> dict[str, str]:
+    """SHA-256 of every file of a case but case.json (what case.json vouches for)."""
+    return {f.name: hashlib.sha256(f.read_bytes()).hexdigest()
+            for f in sorted(folder.iterdir()) if f.is_file() and f.name != "case.json"}
+
+
 def load_case(case_dir: Path, solver: str):
-    """The finished case in ``case_dir`` (None if there is none)."""
+    """The finished case in ``case_dir`` (None if there is none, or if its files are not the
+    ones its case.json vouches for: changed, truncated, missing or added)."""
     if not (case_dir / "case.json").exists():
+        return None
+    meta = json.loads((case_dir / "case.json").read_text())
+    if meta.get("files") != _digests(case_dir):
         return None
     if solver == "equilibrium":
         data = json.loads((case_dir / "equilibrium.json").read_text())
@@ -189,7 +201,7 @@ def write_case(task: Task, result, final: Path, partial: bool = False) -> Path:
         result.save(tmp)
     (tmp / "case.json").write_text(json.dumps(jsonable(dict(
         label=task.label, solver=task.solver, tau_end=task.tau_end, gelswell=__version__,
-        parameters_key=task.params.key(), partial=partial)), indent=2))
+        parameters_key=task.params.key(), partial=partial, files=_digests(tmp))), indent=2))
     if partial and final.exists():
         shutil.rmtree(final, ignore_errors=True)
     try:
