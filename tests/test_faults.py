@@ -443,3 +443,20 @@ def test_ctrl_c_while_the_paper_draws_in_the_background(tmp_path):
     one_sentence(p.stderr.read())
     for case in ("free", "membrane-1.14MPa", "membrane-2.24MPa"):
         assert json.loads((out / case / "summary.json").read_text())["complete"] is True
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
+@pytest.mark.parametrize("args, status, words", [
+    # a process without a cell of the 1-D mesh used to hang the job (serial: exit 3 in 3 s)
+    (("--set", "numerics.n_elements=1"), 2, "every process needs a cell of the 1-D mesh"),
+    # a failing fd run under mpirun (every rank computes it): exit 3, once
+    (("--solver", "fd", "--set", "numerics.snes_max_it=1", "--set", "numerics.max_cutbacks=1"),
+     3, "the fd solver stopped at tau"),
+])
+def test_mpi_failure_paths_end(tmp_path, args, status, words):
+    proc = gelswell("run", "--preset", "free", "--hours", "1", "--out", tmp_path / "o", *args,
+                    mpi=2, timeout=90)
+    assert proc.returncode == status, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.count(words) == 1, proc.stderr

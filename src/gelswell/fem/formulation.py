@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import ufl
 
+from gelswell.errors import ParameterError
 from gelswell.fem import compat, meshes
 from gelswell.fem.post import Post
 from gelswell.fem.post_mesh import MeshPost
@@ -52,6 +53,11 @@ class Radial:
     def mesh(self, comm, params, shape):
         """(mesh, facet tags, boundary name -> tag, facet dimension)."""
         num = params.numerics
+        if num.n_elements < comm.size:
+            raise ParameterError(
+                f"numerics.n_elements = {num.n_elements} is not allowed with {comm.size} MPI "
+                "processes: every process needs a cell of the 1-D mesh (use at least "
+                f"{comm.size} elements, or fewer processes).")
         msh = graded_mesh(comm, num.n_elements, num.grading, shape.desc.inner)
         tag = {name: i + 1 for i, name in enumerate(shape.boundaries)}
         facet_tags, fdim = compat.vertex_tags(
