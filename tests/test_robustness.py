@@ -139,3 +139,29 @@ def test_a_lock_left_by_a_killed_run_is_taken_over(capsys, tmp_path):
     (out / ".gelswell-lock").write_text(f"{socket.gethostname()} 999999999\n")
     rc, _, _ = run_cli(["run", "--solver", "fd", "--hours", "0.5", "--out", out], capsys)
     assert rc == 0 and not (out / ".gelswell-lock").exists()
+
+
+# ---- meshes that are not refused ----
+MESHES = __import__("pathlib").Path(__file__).resolve().parent.parent / "meshes"
+
+
+@pytest.mark.parametrize("mesh, shape", [("sphere-axisymmetric-coarse", "axisymmetric"),
+                                         ("sphere-octant-coarse", "solid")])
+def test_a_mesh_with_a_degenerate_cell_is_refused(mesh, shape, capsys, tmp_path):
+    """A zero-area triangle (a zero-volume tetrahedron): one vertex of one cell repeated.
+    It used to compute and end in exit 3 with advice on the time step."""
+    lines = (MESHES / f"{mesh}.msh").read_text().splitlines()
+    start = lines.index("$Elements")
+    width = 4 if shape == "axisymmetric" else 5          # id and the cell's vertices
+    for k in range(start + 2, len(lines)):
+        f = lines[k].split()
+        if len(f) == width and all(x.isdigit() for x in f) and k > start + 200:
+            f[-1] = f[-2]
+            lines[k] = " ".join(f)
+            break
+    bad = tmp_path / "bad.msh"
+    bad.write_text("\n".join(lines) + "\n")
+    rc, _, err = run_cli(["run", "--set", "material.J0=15", "--set", f"geometry.shape={shape}",
+                          "--set", f"geometry.mesh={bad}", "--out", tmp_path / "o"], capsys)
+    words = one_sentence(err)
+    assert rc == 2 and "degenerate cell(s) of zero" in words

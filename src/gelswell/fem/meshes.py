@@ -95,6 +95,7 @@ def examine(path: Path, shape) -> dict:
     cells = np.asarray(m.cells_dict[cell_t], dtype=np.int64)
     facets = np.asarray(m.cells_dict[facet_t], dtype=np.int64)
     values = np.asarray(phys[facet_t], dtype=np.int32)
+    _check_cells(path, pts, cells, tdim)
     if tdim == 2 and pts[:, 0].min() < -1e-12:
         raise ParameterError(f"geometry.mesh = {str(path)!r} reaches x = r < 0: an "
                              "axisymmetric mesh lies at r = x >= 0.")
@@ -106,6 +107,31 @@ def examine(path: Path, shape) -> dict:
                              "one of " + ", ".join(shape.allowed()) + ".")
     return {"points": pts, "cells": cells, "facets": facets, "values": values,
             "names": names, "tdim": tdim, "cell_type": cell_t, "facet_type": facet_t}
+
+
+def _check_cells(path: Path, pts: np.ndarray, cells: np.ndarray, tdim: int) -> None:
+    """Refuse non-finite coordinates and degenerate cells (zero area or volume: no discrete
+    solution exists on them; before 0.4 such a mesh computed and ended in exit 3)."""
+    if not np.all(np.isfinite(pts)):
+        raise ParameterError(f"geometry.mesh = {str(path)!r} has non-finite point "
+                             "coordinates.")
+    if cells.size == 0:
+        raise ParameterError(f"geometry.mesh = {str(path)!r} has no cells.")
+    if cells.min() < 0 or cells.max() >= len(pts):
+        raise ParameterError(f"geometry.mesh = {str(path)!r} has cells whose vertices are not "
+                             "among its points.")
+    edges = pts[cells[:, 1:]] - pts[cells[:, :1]]            # (cells, tdim, tdim)
+    measure = np.abs(np.linalg.det(edges)) / (2.0 if tdim == 2 else 6.0)
+    scale = float(np.median(measure))
+    bad = np.nonzero(measure <= 1e-10 * scale)[0]
+    if bad.size:
+        i = int(bad[0])
+        where = ", ".join(f"{x:.4g}" for x in pts[cells[i]].mean(axis=0))
+        what = "area" if tdim == 2 else "volume"
+        raise ParameterError(
+            f"geometry.mesh = {str(path)!r} has {bad.size} degenerate cell(s) of zero {what} "
+            f"(the first, cell {i}, at ({where})): the gel cannot be solved on them; repair "
+            "the mesh (e.g. gmsh -optimize_netgen, or a coarser size there).")
 
 
 def read(comm, name: str, shape):
