@@ -165,3 +165,48 @@ def test_a_mesh_with_a_degenerate_cell_is_refused(mesh, shape, capsys, tmp_path)
                           "--set", f"geometry.mesh={bad}", "--out", tmp_path / "o"], capsys)
     words = one_sentence(err)
     assert rc == 2 and "degenerate cell(s) of zero" in words
+
+
+# ---- a stalled run looks alive; a SIGKILL before the first output lost the run ----
+BEATING = """
+import sys
+import gelswell.driver as driver
+driver.EVERY_S = 0.3
+from gelswell.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_run_in_a_log_reports_and_keeps_its_history(tmp_path):
+    """A run whose stderr is a file prints a progress line every EVERY_S (30 s; 0.3 s here)
+    and writes its files as it goes: SIGKILLed before its first profile output time (a
+    4000-step geometric grid), it keeps a history.csv and a summary that says how far it
+    came."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from conftest import fresh_env
+    out = tmp_path / "o"
+    log = open(tmp_path / "log", "w")
+    proc = subprocess.Popen([sys.executable, "-c", BEATING, "run", "--solver", "fd",
+                             "--hours", "20", "--set", "numerics.stepping=geometric",
+                             "--set", "numerics.n_steps=4000", "--out", str(out)],
+                            stdout=subprocess.DEVNULL, stderr=log, env=fresh_env())
+    try:
+        for _ in range(300):
+            if (out / "history.csv").exists() and (tmp_path / "log").read_text().count(
+                    "gelswell: fd free: t = ") >= 2:
+                break
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        proc.kill()
+        log.close()
+    text = (tmp_path / "log").read_text()
+    assert text.count("gelswell: fd free: t = ") >= 2 and " h of 20 h, " in text
+    res = gelswell.SwellingResult.load(out)
+    assert not res.complete and "in progress at t = " in res.message
+    assert res.tau.size > 2

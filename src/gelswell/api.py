@@ -10,7 +10,6 @@ from __future__ import annotations
 import importlib
 import inspect
 import math
-import sys
 from pathlib import Path
 
 from gelswell.errors import OutputError, ParameterError
@@ -172,7 +171,6 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
         raise ParameterError(
             f"unknown solver {solver!r}: choose one of " + ", ".join(SOLVERS) + ".")
     tau, spt = end_tau(params, t_end=t_end, hours=hours, tau_end=tau_end)
-    progress = progress and sys.stderr.isatty()   # no bar into a log file
     check_run(params, solver, tau, spt)
     if solver == "fd":
         options.setdefault("n_points", params.numerics.fd_points)
@@ -207,4 +205,4 @@ def resume(out_dir: str | Path, *, progress: bool = False, comm=None) -> Swellin
         raise OutputError(message)
     data = checkpoint.load(out)
     module = importlib.import_module(SOLVERS[data["meta"]["solver"]])
-    return module.resume(out, data, progress=progress and sys.stderr.isatty(), comm=comm)
+    return module.resume(out, data, progress=progress, comm=comm)

@@ -31,6 +31,9 @@ from gelswell.stepping import Counts, Schedule, Stepper, ringing_amplitude, run_
 
 #: ringing left at the end of a run above this stretch amplitude is a failure (exit 3)
 RINGING_FAIL_AMPLITUDE = 1e-4
+#: wall seconds between the files written as a run goes (besides the profile output times)
+#: and between the progress lines of a run whose stderr is not a terminal
+EVERY_S = 30.0
 
 
 class Fields(Protocol):
@@ -114,6 +117,8 @@ class Run:
         self.warnings: list[str] = []
         self.progress = progress
         self.bar = None
+        self.log = False               # progress lines instead of a bar (stderr not a terminal)
+        self.last_beat = self.wall0
         if self.out_dir is not None and self.root:
             outdir.reserve(self.out_dir)
         self.fields = self._open_fields(fields)
@@ -140,6 +145,28 @@ class Run:
         why = self.solver.verdict(tau)
         if why is not None:
             raise SolverFailure(why)
+        self._beat(tau)
+
+    def _beat(self, tau: float) -> None:
+        """Every :data:`EVERY_S` wall seconds (rank 0's clock): a progress line into a log,
+        and the files as far as the run has come, so that a run killed before its first
+        profile output time keeps its history."""
+        now = _time.perf_counter()
+        due = self._bcast(now - self.last_beat >= EVERY_S)
+        if not due:
+            return
+        self.last_beat = now
+        if self.log and self.root:
+            import sys
+            hours = tau * self.seconds_per_tau / 3600.0
+            end = self.schedule.tau_end * self.seconds_per_tau / 3600.0
+            c = self.counts
+            sys.stderr.write(f"gelswell: {self.solver.name} {self.params.name}: t = {hours:.4g} h "
+                             f"of {end:.4g} h, {c.steps} steps ({c.rejected} rejected), "
+                             f"{now - self.wall0:.0f} s\n")
+            sys.stderr.flush()
+        if self.out_dir is not None and tau > 0:
+            self._save_progress(tau)
         if self.bar is not None:
             self.bar.update(1)
         if (self.schedule.damp_ringing and not self.schedule.adaptive
@@ -215,7 +242,7 @@ class Run:
             try:
                 self._write(self.result(False, f"in progress at t = {hours:.6g} h, or stopped "
                                         "there without a word (killed): written at every "
-                                        "profile output time"))
+                                        f"profile output time and every {EVERY_S:g} s"))
             except OutputError as exc:
                 message = str(exc)
         message = self._bcast(message)
@@ -257,6 +284,10 @@ class Run:
     # ---- the run ----
     def _open_bar(self):
         if not (self.progress and self.root):
+            return None
+        import sys
+        if not sys.stderr.isatty():
+            self.log = True
             return None
         from tqdm import tqdm
         total = None if self.schedule.adaptive else len(self.schedule.grid) - 1

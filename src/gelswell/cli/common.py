@@ -58,8 +58,9 @@ def out_arg(value, default: Path) -> Path:
 
 
 def progress_wanted(args) -> bool:
-    """A progress bar only for a person watching: not with --quiet, not into a log file."""
-    return not getattr(args, "quiet", False) and sys.stderr.isatty()
+    """Progress unless --quiet: a bar on a terminal, a line every 30 s into a log file
+    (:data:`gelswell.driver.EVERY_S`)."""
+    return not getattr(args, "quiet", False)
 
 
 def check_compiler_cache() -> None:
