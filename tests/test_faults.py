@@ -299,6 +299,11 @@ def test_a_checkpoint_of_0_3_resumes(tmp_path):
     assert gelswell(*RUN_0_3, "--out", ref).returncode == 0
     a, b = read_history_csv(ref / "history.csv"), read_history_csv(out / "history.csv")
     for k in a:
+        if k == "surface_stretch_ratio":   # new in 0.4: unknown (NaN) before the resume
+            known = np.isfinite(b[k])
+            assert 0 < np.argmax(known) and np.all(known[np.argmax(known):])
+            np.testing.assert_allclose(b[k][known], a[k][known], rtol=1e-10)
+            continue
         np.testing.assert_allclose(b[k], a[k], rtol=1e-10, atol=1e-300, err_msg=k)
     sa, sb = (json.loads((d / "summary.json").read_text()) for d in (ref, out))
     assert sb["complete"] is True and sb["stats"]["steps"] == sa["stats"]["steps"] == 400

@@ -210,3 +210,41 @@ def test_a_run_in_a_log_reports_and_keeps_its_history(tmp_path):
     res = gelswell.SwellingResult.load(out)
     assert not res.complete and "in progress at t = " in res.message
     assert res.tau.size > 2
+
+
+# ---- signals in bursts ----
+@pytest.mark.slow
+@pytest.mark.parametrize("solver, sig, status", [("fem", "SIGTERM", 143), ("fd", "SIGINT", 130)])
+def test_a_burst_of_signals_stops_the_run_once(tmp_path, solver, sig, status):
+    """Six signals 10 ms apart used to leave summary.json 'in progress' behind history.csv
+    (the second signal cut the stop path short), and once a SystemError from a PETSc
+    callback; now the first stops the run, the others are remembered only."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from conftest import fresh_env
+    out = tmp_path / "o"
+    proc = subprocess.Popen([sys.executable, "-m", "gelswell", "run", "--solver", solver,
+                             "--hours", "20", "--set", "numerics.time_tol=1e-8",
+                             "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=fresh_env())
+    try:
+        for _ in range(1200):
+            if (out / "history.csv").exists():
+                break
+            time.sleep(0.05)
+        time.sleep(0.3)
+        for _ in range(6):
+            proc.send_signal(getattr(signal, sig))
+            time.sleep(0.01)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == status, err
+    assert f"interrupted by {sig}" in one_sentence(err)
+    res = gelswell.SwellingResult.load(out)
+    assert not res.complete and res.message.startswith(f"interrupted by {sig} at t = ")
+    assert f"t = {res.time_h[-1]:.6g} h" in res.message

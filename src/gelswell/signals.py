@@ -12,16 +12,22 @@ from gelswell.errors import RunInterrupted
 _received: list[str] = []
 _deferring = [0]      # depth of nested deferred() blocks
 _pending: list[str] = []
+_stopping = [False]   # a RunInterrupted has been raised: the run is on its way out
 
 
 def interrupt(signum, frame) -> None:
     """The handler: remember the signal, raise RunInterrupted (or, inside a
-    :func:`deferred` block, raise it when the block ends)."""
+    :func:`deferred` block, raise it when the block ends).  Only the first signal raises:
+    the ones that follow (Ctrl-C pressed again, SIGTERM in a burst) are remembered, and the
+    stopping run writes its last files undisturbed."""
     name = signal.Signals(signum).name
     _received.append(name)
+    if _stopping[0]:
+        return
     if _deferring[0]:
         _pending.append(name)
         return
+    _stopping[0] = True
     raise RunInterrupted(name)
 
 
@@ -41,6 +47,7 @@ def deferred():
     if not _deferring[0] and _pending:
         name = _pending[-1]
         _pending.clear()
+        _stopping[0] = True
         raise RunInterrupted(name)
 
 
@@ -49,11 +56,23 @@ def received() -> str | None:
     return _received[-1] if _received else None
 
 
+def ignore():
+    """Ignore SIGINT and SIGTERM from here on (an interrupted command on its way out); returns
+    a function that puts the handlers of :func:`install` back."""
+    previous = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def restore() -> None:
+        for s, h in previous.items():
+            signal.signal(s, h)
+    return restore
+
+
 def install():
     """Handle SIGINT and SIGTERM (main thread only); returns a function that puts the previous
     handlers back."""
     _received.clear()
     _pending.clear()
+    _stopping[0] = False
     previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
 
     def restore() -> None:

@@ -97,6 +97,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as exc:
         name = getattr(exc, "signal", "SIGINT")
         _say(f"gelswell: interrupted by {name}; what was computed is kept (complete: false).")
+        if restore_handlers is not None:
+            # the rest of a burst of signals must not kill the process on its way out (the
+            # interpreter's shutdown would put the default handlers back)
+            signals.ignore()
+            restore_handlers = None
         return 130 if name == "SIGINT" else 143
     except BrokenPipeError:
         # the reader of stdout went away (gelswell ... | head): stop quietly

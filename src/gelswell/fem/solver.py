@@ -179,7 +179,10 @@ class FemStepper:
     def solve_step(self, tau, dt, th, guess, may_merge):
         """Solve the step from ``tau`` to ``tau + dt`` into ``w`` (``w_n`` unchanged), from
         the initial iterate ``guess`` (the adaptive loop's predictor) if it is usable, else
-        from ``w_n``.  None, MERGE, or raises StepRejected."""
+        from ``w_n``.  None, MERGE, or raises StepRejected (RunInterrupted after a signal that
+        a PETSc callback swallowed)."""
+        if signals.received() is not None:
+            raise RunInterrupted(signals.received())
         prob = self.prob
         prob.dt.value = dt
         prob.theta.value = th

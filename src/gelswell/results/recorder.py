@@ -45,7 +45,8 @@ class RunRecorder:
             stress_Pa = float(self.shape.surface_stress(stretch, c)) * self.unit
         h["stress"].append(stress_Pa + 0.0)
         for k, v in (extra or {}).items():
-            h.setdefault(k, []).append(v)
+            # a series the earlier rows lack (a checkpoint of an older version): NaN there
+            h.setdefault(k, [float("nan")] * (len(h["tau"]) - 1)).append(v)
         h["uptake"].append(uptake)
         h["flux"].append(flux_integral)
         h["osm"].append(mix / c.n)
