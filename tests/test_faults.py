@@ -465,3 +465,34 @@ def test_mpi_failure_paths_end(tmp_path, args, status, words):
     assert proc.returncode == status, proc.stderr
     assert "Traceback" not in proc.stderr
     assert proc.stderr.count(words) == 1, proc.stderr
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 120 KiB tmpfs: room for a sweep's table, not for its figures and json too."""
+    if os.geteuid() != 0:
+        pytest.skip("mounting a tmpfs needs root")
+    d = tmp_path / "small"
+    d.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=120k", "tmpfs", str(d)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here")
+    yield d
+    subprocess.run(["umount", str(d)], capture_output=True)
+
+
+def test_a_disk_that_fills_in_a_sweep_is_one_sentence(small_disk):
+    """`gelswell paper` on a disk that filled gave 4 tracebacks, exit 1 and a half-written
+    figure; every command now writes its files whole or not at all, and a write no command
+    wrapped is one sentence, exit 2 (here a sweep: its table fits, its figures and json do
+    not)."""
+    proc = gelswell("sweep", "--param", "material.chi0", "--values", "0.45,0.47,0.49,0.5",
+                    "--solver", "equilibrium", "--out", small_disk / "s")
+    assert proc.returncode == 2, proc.stderr
+    words = one_sentence(proc.stderr)
+    assert "disk" in words or "space" in words
+    for f in (small_disk / "s").glob("*.p*"):        # figures: whole ones only
+        data = f.read_bytes()
+        assert data.startswith((b"%PDF", b"\x89PNG")) and (
+            data.rstrip().endswith(b"%%EOF") if f.suffix == ".pdf" else b"IEND" in data[-12:])
+    assert not list((small_disk / "s").glob(".*.tmp"))

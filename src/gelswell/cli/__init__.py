@@ -7,6 +7,8 @@ where it stopped and keeps what it computed (exit status 3).
 """
 from __future__ import annotations
 
+import contextlib
+import errno
 import importlib
 import os
 import sys
@@ -20,6 +22,8 @@ from gelswell.mpi import launched_rank, launched_size
 #: the command modules, in the order of ``gelswell --help``
 COMMANDS = ("equilibrium", "run", "paper", "linear", "sweep", "fit")
 PETSC_PREFIX = "-gelswell_"
+#: the errors of a write to a full, over-quota or read-only disk
+DISK_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG}
 
 
 def build_parser() -> Parser:
@@ -75,15 +79,47 @@ def _abort_the_job() -> None:
     MPI.COMM_WORLD.Abort(1)
 
 
+def _interrupted(exc) -> int:
+    name = getattr(exc, "signal", "SIGINT")
+    _say(f"gelswell: interrupted by {name}; what was computed is kept (complete: false).")
+    return 130 if name == "SIGINT" else 143
+
+
+def _disk_full(exc: OSError, command: str) -> int:
+    """A write that no command wrapped: a full or read-only disk is still one sentence."""
+    where = f" {exc.filename!r}" if exc.filename else ""
+    _say(f"gelswell {command}: error: cannot write{where} ({exc.strerror}).")
+    return EXIT_BAD_INPUT
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     argv, petsc = split_petsc_options(list(sys.argv[1:] if argv is None else argv))
     args = parser.parse_args(argv)
-    if petsc:
-        from petsc4py import PETSc
-        opts = PETSc.Options()
-        for k, v in petsc.items():
-            opts[PETSC_PREFIX[1:] + k] = v
+    with _petsc_options(petsc):
+        return _dispatch(args)
+
+
+@contextlib.contextmanager
+def _petsc_options(petsc: dict):
+    """The command line's -gelswell_ options in PETSc's database for the command, taken out
+    after it (in-process callers, the tests, must not inherit them)."""
+    if not petsc:
+        yield
+        return
+    from petsc4py import PETSc
+    opts = PETSc.Options()
+    for k, v in petsc.items():
+        opts[PETSC_PREFIX[1:] + k] = v
+    try:
+        yield
+    finally:
+        for k in petsc:
+            opts.delValue(PETSC_PREFIX[1:] + k)
+
+
+def _dispatch(args) -> int:
+    """Run the command; its exit status (the one-sentence errors and signals told here)."""
     handlers = threading.current_thread() is threading.main_thread()
     # SIGTERM as SIGINT: a run keeps what it computed (complete: false)
     restore_handlers = signals.install() if handlers else None
@@ -95,19 +131,21 @@ def main(argv: list[str] | None = None) -> int:
         _say(f"gelswell {args.command}: error: {exc}")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:
-        name = getattr(exc, "signal", "SIGINT")
-        _say(f"gelswell: interrupted by {name}; what was computed is kept (complete: false).")
         if restore_handlers is not None:
             # the rest of a burst of signals must not kill the process on its way out (the
             # interpreter's shutdown would put the default handlers back)
             signals.ignore()
             restore_handlers = None
-        return 130 if name == "SIGINT" else 143
+        return _interrupted(exc)
     except BrokenPipeError:
         # the reader of stdout went away (gelswell ... | head): stop quietly
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+    except OSError as exc:
+        if exc.errno not in DISK_ERRNOS:
+            raise
+        return _disk_full(exc, args.command)
     except Exception:
         if launched_size() > 1:
             _abort_the_job()
@@ -115,9 +153,6 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if restore_handlers is not None:
             restore_handlers()
-        if petsc:   # in-process callers (tests) must not inherit this command's options
-            for k in petsc:
-                opts.delValue(PETSC_PREFIX[1:] + k)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -23,11 +23,16 @@ def pyplot():
 def save(fig, out: Path, name: str, *, tight: bool = True) -> list[Path]:
     """``out/name.png`` and ``.pdf``; ``tight=False`` for a figure in constrained layout
     that must keep its own box (no second draw for a tight one)."""
+    from gelswell.results.outdir import write_atomic
     paths = []
-    for ext in FORMATS:
-        p = out / f"{name}.{ext}"
-        fig.savefig(p, bbox_inches="tight" if tight else None)
-        paths.append(p)
-    import matplotlib.pyplot as plt
-    plt.close(fig)
+    try:
+        for ext in FORMATS:
+            p = out / f"{name}.{ext}"
+            # whole or not at all: a full disk leaves no half-written figure
+            write_atomic(p, lambda fh, ext=ext: fig.savefig(
+                fh, format=ext, bbox_inches="tight" if tight else None), mode="wb")
+            paths.append(p)
+    finally:
+        import matplotlib.pyplot as plt
+        plt.close(fig)
     return paths

@@ -30,6 +30,7 @@ from gelswell.reduced.tanaka_fillmore import (
     surface_modes,
 )
 from gelswell.results.io import jsonable
+from gelswell.results.outdir import write_atomic
 from gelswell.results.result import SwellingResult
 
 WEIGHTINGS = ("relative", "absolute")
@@ -106,8 +107,7 @@ class TFFit:
         d = self.to_dict()
         d.update(extra)
         path = out / "fit.json"
-        with open(path, "w") as fh:
-            json.dump(jsonable(d), fh, indent=2)
+        write_atomic(path, lambda fh: json.dump(jsonable(d), fh, indent=2))
         return path
 
 

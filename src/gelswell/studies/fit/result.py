@@ -227,8 +227,12 @@ class FitResult:
         ax.grid(alpha=0.3)
         axr.grid(alpha=0.3)
         fig.tight_layout()
-        fig.savefig(path, dpi=130)
-        plt.close(fig)
+        from gelswell.results.outdir import write_atomic
+        try:
+            suffix = Path(path).suffix.lstrip(".") or "png"
+            write_atomic(path, lambda fh: fig.savefig(fh, format=suffix, dpi=130), mode="wb")
+        finally:
+            plt.close(fig)
         return Path(path)
 
 

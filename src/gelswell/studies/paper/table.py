@@ -18,6 +18,7 @@ import numpy as np
 from gelswell.model import equilibrium
 from gelswell.model.presets import preset
 from gelswell.results import SwellingResult
+from gelswell.results.outdir import write_atomic
 from gelswell.studies.paper.cases import equilibria
 from gelswell.studies.tables import table_row
 
@@ -337,12 +338,13 @@ def write_table(rows: list[dict], out: str | Path) -> tuple[Path, Path]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv_path, md_path = out / "paper_table.csv", out / "paper_table.md"
-    with open(csv_path, "w", newline="") as fh:
+    def table(fh):
         w = csv.writer(fh)
         w.writerow(TABLE_COLUMNS)
         for r in rows:
             w.writerow([_csv_cell(r[k]) for k in TABLE_COLUMNS])
-    md_path.write_text("\n".join(_markdown_lines(rows)) + "\n")
+    write_atomic(csv_path, table)
+    write_atomic(md_path, lambda fh: fh.write("\n".join(_markdown_lines(rows)) + "\n"))
     return md_path, csv_path
 
 

@@ -24,6 +24,7 @@ import numpy as np
 from gelswell import __version__
 from gelswell.model.parameters import Parameters
 from gelswell.results import jsonable
+from gelswell.results.outdir import write_atomic
 from gelswell.studies.sweep.cases import DEFAULT_HOURS, Outcome, Task
 from gelswell.studies.sweep.values import RESULT_COLUMNS, csv_columns, value_text
 
@@ -137,5 +138,5 @@ def write_json(sweep: SweepResult, tasks: list[Task], hours, tau_end) -> Path:
         case_labels=[t.label for t in tasks], case_tau_end=[t.tau_end for t in tasks],
         base_parameters=sweep.base.to_dict() if sweep.base is not None else None)
     path = sweep.out / "sweep.json"
-    path.write_text(json.dumps(jsonable(data), indent=2))
+    write_atomic(path, lambda fh: fh.write(json.dumps(jsonable(data), indent=2)))
     return path
