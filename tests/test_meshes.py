@@ -439,3 +439,39 @@ def test_a_field_split_by_name_gives_the_direct_solvers_result(shape, mesh):
     np.testing.assert_allclose(b.stretch, a.stretch, rtol=1e-9)
     np.testing.assert_allclose(b.water_uptake, a.water_uptake, rtol=1e-7,
                                atol=1e-9 * np.max(np.abs(a.water_uptake)))
+
+
+def _field_steps(folder: Path, name: str):
+    """(vertex coordinates, {time: values}) of one field of fields.h5, vertices sorted by
+    their coordinates (so that two partitions compare)."""
+    import h5py
+    with h5py.File(folder / "fields.h5") as f:
+        geo = f["Mesh/mesh/geometry"][()]
+        order = np.lexsort(geo.T[::-1])
+        g = f[f"Function/{name}"]
+        return geo[order], {k: g[k][()].reshape(len(geo), -1)[order] for k in g}
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(UNDER_MPI, reason="starts its own processes")
+def test_written_J_is_defined_on_the_axis_and_partition_free(tmp_path):
+    """J in fields.xdmf was NaN on the axis (1 + u_r/r is 0/0 at the vertex) and depended on
+    the MPI partition by up to 0.12 (det F of the P2 displacement in whichever cell owned
+    the vertex); it is now lumped onto the vertices from the cells around each: finite
+    everywhere, serial and mpirun -n 2 equal to 1e-10, and J0 in the stress-free start."""
+    args = ["run", "--quiet", "--preset", "free", "--set", "material.J0=15", "--set",
+            "geometry.shape=axisymmetric", "--set", "geometry.mesh=sphere-axisymmetric-coarse",
+            "--hours", "0.5", "--set", "numerics.stepping=geometric",
+            "--set", "numerics.n_steps=20"]
+    assert gelswell_process(*args, "--out", tmp_path / "s").returncode == 0
+    assert gelswell_process(*args, "--out", tmp_path / "p", mpi=2,
+                            timeout=300).returncode == 0
+    gs, js = _field_steps(tmp_path / "s", "J")
+    gp, jp = _field_steps(tmp_path / "p", "J")
+    np.testing.assert_allclose(gs, gp, atol=1e-14)
+    assert set(js) == set(jp)
+    for k in js:
+        assert np.all(np.isfinite(js[k])) and np.all(np.isfinite(jp[k]))
+        np.testing.assert_allclose(jp[k], js[k], rtol=1e-10)
+    first = min(js, key=lambda k: float(k.replace("_", ".")))
+    np.testing.assert_allclose(js[first], 15.0, rtol=1e-12)

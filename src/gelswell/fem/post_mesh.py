@@ -135,7 +135,7 @@ class MeshPost:
         msh = self.prob.msh
         Vv = compat.vector_space(msh, 1)
         self.funcs, self.exprs = {}, {}
-        for name, V, e in (("displacement", Vv, u), ("J", self.V1, self.geom.J(u)),
+        for name, V, e in (("displacement", Vv, u), ("J", self.V1, None),
                            ("mu_normalised", self.V1, mu / c.n),
                            ("pore_pressure_Pa", self.V1, p * self.unit),
                            ("surface_normal_stress_Pa", self.V1, None)):
@@ -144,6 +144,18 @@ class MeshPost:
             self.funcs[name] = f
             if e is not None:
                 self.exprs[name] = compat.expression(e, V)
+        # J = det F of the P2 displacement, lumped onto the vertices:
+        # J_i = int J phi_i w dX / int phi_i w dX over the cells around vertex i (defined on
+        # the axis, where the hoop stretch 1 + u_r/r is 0/0 at the vertex, and the same on
+        # every partition: the interpolation took J from whichever cell owned the vertex)
+        q = ufl.TestFunction(self.V1)
+        wgt, dx = self.geom.weight(), self.prob.dx
+        self.f_lump_J = compat.form(self.geom.J(u) * q * wgt * dx)
+        self.b_J = compat.create_vector(self.f_lump_J)
+        f_vol = compat.form(q * wgt * dx)
+        vol = compat.create_vector(f_vol)
+        self._assemble(vol, f_vol)
+        self.vol = self._local(vol)
 
     # ---- what is recorded ----
     def surface(self) -> dict:
@@ -215,6 +227,8 @@ class MeshPost:
         """No 1-D profiles: the fields go to the XDMF file (updated here)."""
         for name, e in self.exprs.items():
             self.funcs[name].interpolate(e)
+        self._assemble(self.b_J, self.f_lump_J)
+        self.funcs["J"].x.array[:] = self._local(self.b_J) / self.vol
         return {}
 
     def dofs(self) -> int:
