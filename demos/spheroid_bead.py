@@ -36,9 +36,7 @@ and prints the deformed aspect ratios and a table of the final states.
 import argparse
 import time
 from pathlib import Path
-from xml.etree import ElementTree
 
-import h5py
 import numpy as np
 
 import gelswell
@@ -101,30 +99,17 @@ def run_or_load(case: str, out: Path) -> tuple[SwellingResult, float | None]:
 
 
 # ------------------------------------------------------------- the XDMF fields ----
-def _hdf(folder: Path, item) -> np.ndarray:
-    """The array of an XDMF DataItem ``file.h5:/path``."""
-    name, path = item.text.strip().split(":", 1)
-    with h5py.File(folder / name, "r") as f:
-        return np.asarray(f[path])
-
-
 def read_fields(folder: Path) -> tuple[np.ndarray, list[tuple[float, dict]]]:
-    """Mesh points (r, z) and [(t_h, point_data)] of ``fields.xdmf``.
-
-    dolfinx writes one temporal collection per function, which meshio's TimeSeriesReader
-    does not follow (it sees one of them), so the XML is read here and the arrays from the
-    HDF5 file."""
-    domain = ElementTree.parse(folder / "fields.xdmf").getroot().find("Domain")
-    grids = domain.findall("Grid")
-    mesh = next(g for g in grids if g.get("GridType") == "Uniform")
-    points = _hdf(folder, mesh.find("Geometry/DataItem"))
-    by_time: dict[float, dict] = {}
-    for coll in (g for g in grids if g.get("CollectionType") == "Temporal"):
-        for grid in coll.findall("Grid"):
-            t = float(grid.find("Time").get("Value"))
-            att = grid.find("Attribute")
-            by_time.setdefault(t, {})[att.get("Name")] = _hdf(folder, att.find("DataItem"))
-    return points[:, :2], sorted(by_time.items())
+    """Mesh points (r, z) and [(t_h, point_data)] of ``fields.xdmf``, by meshio (gelswell
+    writes every field of an output time into one grid of one temporal collection)."""
+    import meshio
+    with meshio.xdmf.TimeSeriesReader(str(folder / "fields.xdmf")) as reader:
+        points, _ = reader.read_points_cells()
+        steps = []
+        for k in range(reader.num_steps):
+            t, point_data, _ = reader.read_data(k)
+            steps.append((t, {name: np.asarray(v) for name, v in point_data.items()}))
+    return np.asarray(points)[:, :2], steps
 
 
 class Bath:

@@ -4,6 +4,7 @@ status, before any computation where the input is bad, and by a give-up (exit 3,
 kept) where a run cannot progress."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from conftest import one_sentence, run_cli
 
@@ -248,3 +249,35 @@ def test_a_burst_of_signals_stops_the_run_once(tmp_path, solver, sig, status):
     res = gelswell.SwellingResult.load(out)
     assert not res.complete and res.message.startswith(f"interrupted by {sig} at t = ")
     assert f"t = {res.time_h[-1]:.6g} h" in res.message
+
+
+# ---- meshio saw one field of five ----
+@pytest.mark.slow
+@pytest.mark.parametrize("extra, names", [
+    ([], {"J", "stretch_r", "stretch_t", "mu_normalised", "sigma_r_Pa", "pore_pressure_Pa"}),
+    (["--set", "material.J0=15", "--set", "geometry.shape=axisymmetric",
+      "--set", "geometry.mesh=sphere-axisymmetric-coarse", "--set", "numerics.stepping=geometric",
+      "--set", "numerics.n_steps=20"],
+     {"J", "displacement", "mu_normalised", "pore_pressure_Pa", "surface_normal_stress_Pa"}),
+])
+def test_meshio_reads_every_field_of_fields_xdmf(extra, names, capsys, tmp_path):
+    """meshio's TimeSeriesReader returned one field of five for a mesh run (DOLFINx writes a
+    collection per field) and could not read a 1-D run (PolyLine); fields.xdmf is now one
+    temporal collection: every field at every output time, equal to the HDF5 data."""
+    import h5py
+    import meshio
+    out = tmp_path / "o"
+    rc, _, _ = run_cli(["run", "--hours", "0.5", "--out", out, *extra], capsys)
+    assert rc == 0
+    with meshio.xdmf.TimeSeriesReader(str(out / "fields.xdmf")) as reader:
+        points, cells = reader.read_points_cells()
+        assert reader.num_steps >= 12 and cells[0].type in ("line", "triangle")
+        times = []
+        for k in range(reader.num_steps):
+            t, data, _ = reader.read_data(k)
+            times.append(t)
+            assert names <= set(data)
+        with h5py.File(out / "fields.h5") as f:
+            key = sorted(f["Function/J"], key=lambda s: float(s.replace("_", ".")))[-1]
+            np.testing.assert_array_equal(np.ravel(data["J"]), np.ravel(f["Function/J"][key]))
+    assert times == sorted(times) and times[-1] == pytest.approx(0.5)

@@ -11,6 +11,8 @@ is saved.
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 from mpi4py import MPI
@@ -18,7 +20,7 @@ from petsc4py import PETSc
 
 from gelswell import signals
 from gelswell.driver import Run
-from gelswell.errors import ParameterError, RunInterrupted
+from gelswell.errors import OutputError, ParameterError, RunInterrupted
 from gelswell.fem import compat, petsc_options, reuse
 from gelswell.fem.problem import initial_state, setup
 from gelswell.fem.snes import (
@@ -48,7 +50,7 @@ class FemFields:
     functions at every output time."""
 
     def __init__(self, comm, msh, funcs: dict, path: str):
-        self.comm, self.funcs = comm, funcs
+        self.comm, self.funcs, self.path = comm, funcs, Path(path)
         self.file = compat.xdmf_file(comm, path)
         self.file.write_mesh(msh)
 
@@ -60,7 +62,16 @@ class FemFields:
             self.file.write_function(f, hours)
 
     def close(self) -> None:
+        """Close the file, and rewrite its XML as one temporal collection (every field at
+        every time in one grid: meshio reads all of them; gelswell.results.xdmf)."""
         self.file.close()
+        self.comm.barrier()
+        if self.comm.rank == 0:
+            from gelswell.results.xdmf import one_collection
+            try:
+                one_collection(self.path)
+            except (OSError, OutputError, ET.ParseError):   # the file DOLFINx wrote stays
+                pass
 
 
 class DisplacementNorm:
