@@ -74,8 +74,14 @@ def set_hours(hours: float) -> None:
 
 # ---------------------------------------------------------------------- the runs ----
 def case_params(mesh: str):
+    """The preswollen bead in the 2.24 MPa membrane on ``mesh``.  At J0 = 2 the sphere's
+    surface stays below the creasing threshold (2.31 at t = 0+), but the spheroid's equator
+    passes it early (2.47 at 0.0087 h on the committed mesh; docs/stability.md): the demo
+    runs on with ``numerics.on_instability = warn`` and prints its windows, so that its
+    early equator is read as the symmetric branch beyond the threshold."""
     base = preset("membrane-2.24MPa").with_values({"material.J0": J0})
-    return base.with_values({"geometry.shape": "axisymmetric", "geometry.mesh": mesh})
+    return base.with_values({"geometry.shape": "axisymmetric", "geometry.mesh": mesh,
+                             "numerics.on_instability": "warn"})
 
 
 def output_tau(params) -> np.ndarray:
@@ -282,6 +288,11 @@ def main() -> None:
         results[case], walls[case] = run_or_load(case, out)
         how = f"run in {walls[case]:.1f} s" if walls[case] is not None else "read back"
         print(f"{case}: {how} from {out / case}; complete: {results[case].complete}")
+        st = results[case].summary().get("surface_stability", {})
+        if st:
+            print(f"{case}: largest surface stretch ratio {st['max_surface_stretch_ratio']:.3g} "
+                  f"at {st['time_of_max_h']:.3g} h; above the creasing threshold "
+                  f"{st['crease_threshold']:g}: {st['crease_windows_h'] or 'never'}")
     baths = {case: Bath(case, out / case) for case in CASES}
     for case, bath in baths.items():
         print(f"{case}: {len(bath.idx)} bath vertices, dry arc {bath.arc_length():.4f}, "

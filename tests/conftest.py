@@ -6,6 +6,7 @@ independently of ``gelswell.model.constitutive``: the tests compare the library 
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -58,10 +59,14 @@ def run_cli(argv, capsys):
     return rc, out, err
 
 
+PROGRESS_LINE = re.compile(r"^gelswell: \S+ \S+: t = \S+ h of \S+ h, \d+ steps")
+
+
 def one_sentence(err: str) -> str:
     """The one line of an error message (no traceback, a full sentence)."""
     assert "Traceback" not in err, err
-    lines = [ln for ln in err.splitlines() if ln.strip()]
+    # the progress lines of a run whose stderr is not a terminal (every 30 s) are no message
+    lines = [ln for ln in err.splitlines() if ln.strip() and not PROGRESS_LINE.match(ln)]
     assert len(lines) == 1, err
     assert lines[0].rstrip().endswith((".", ")")), err
     return lines[0]

@@ -132,7 +132,7 @@ def test_a_ramped_mesh_run_below_the_threshold_runs(tmp_path, capsys):
     """The same gel with its bath ramped over tau_r = 0.01 stays below 2.4 on the coarse
     axisymmetric mesh (largest 2.22) and runs to the end."""
     rc, _, _ = run_cli(["run", "--preset", "membrane-2.24MPa", "--set", "material.J0=1.6",
-                        "--set", "numerics.bath_ramp=0.01", "--hours", "1",
+                        "--set", "numerics.bath_ramp=0.01", "--hours", "1", "--quiet",
                         "--out", tmp_path / "r", *AXI], capsys)
     assert rc == 0
     s = SwellingResult.load(tmp_path / "r")
@@ -147,7 +147,7 @@ def test_a_mesh_run_that_crosses_stops_there(tmp_path, capsys):
     one sentence naming the time, the place and the ratio, and its outputs are kept."""
     out = tmp_path / "r"
     rc, _, err = run_cli(["run", "--preset", "free", "--set", "numerics.bath_ramp=0.01",
-                          "--hours", "2", "--out", out, *AXI], capsys)
+                          "--hours", "2", "--out", out, "--quiet", *AXI], capsys)
     assert rc == 3
     words = one_sentence(err)
     assert "surface stretch ratio reached" in words and "beyond the creasing threshold 2.4" \
