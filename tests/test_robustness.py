@@ -281,3 +281,22 @@ def test_meshio_reads_every_field_of_fields_xdmf(extra, names, capsys, tmp_path)
             key = sorted(f["Function/J"], key=lambda s: float(s.replace("_", ".")))[-1]
             np.testing.assert_array_equal(np.ravel(data["J"]), np.ravel(f["Function/J"][key]))
     assert times == sorted(times) and times[-1] == pytest.approx(0.5)
+
+
+# ---- other shapes described as the sphere ----
+@pytest.mark.slow
+def test_a_held_mesh_has_no_sphere_equilibrium(capsys, tmp_path):
+    """A mesh held on part of its boundary (here the finite cylinder's held_z end face) used
+    to be summarised with the free sphere's equilibrium stretch 3.1886, no word said; its
+    equilibrium_stretch is now null, with the reason under warnings."""
+    import json
+    out = tmp_path / "o"
+    rc, _, _ = run_cli(["run", "--set", "material.J0=15", "--set",
+                        "geometry.shape=axisymmetric", "--set",
+                        "geometry.mesh=cylinder-axisymmetric", "--hours", "0.02", "--quiet",
+                        "--no-fields", "--out", out], capsys)
+    assert rc == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["equilibrium_stretch"] is None
+    assert any("holds part of its boundary (held_z)" in w for w in s["warnings"])
+    assert "its last stretch instead" in s["time_to_fraction_definition"]

@@ -118,6 +118,10 @@ class Radial:
         """A 1-D run reports its windows and never stops for them."""
         return None
 
+    def final_state_known(self, prob) -> bool:
+        """The exact final state (model/equilibrium.py) is this run's."""
+        return True
+
     def first_step(self, stepper) -> float:
         """The first step of adaptive runs: ``numerics.first_step``, but at least the
         surface cell's thickness squared (tau units; at most 1e-3 of the end time).  A
@@ -216,7 +220,14 @@ class Mesh:
             rmax["time_h"] = rmax["time_tau"] * stepper.seconds_per_tau / 3600.0
         res.stats.update(mesh=stepper.params.geometry.mesh, dofs=stepper.post.dofs(),
                          surface_stress_extreme=ext, surface_stretch_ratio_max=rmax)
-        if stepper.params.membrane.present:
+        if not self.final_state_known(stepper.prob):
+            held = ", ".join(n for n in self.HOLDING if n in stepper.prob.tag)
+            res.warnings.append(
+                f"the mesh holds part of its boundary ({held}): its final state is not "
+                "homogeneous and gelswell has no exact one for it, so equilibrium_stretch is "
+                "null and the times to 90-99 % are measured against the run's last stretch; "
+                "the paper time scale is the sphere's.")
+        elif stepper.params.membrane.present:
             res.warnings.append(
                 "equilibrium_stretch (and the paper time scale) are those of the sphere of dry "
                 "radius geometry.a: exact for a sphere's mesh; a gel of another shape in a "
@@ -224,6 +235,14 @@ class Mesh:
 
     def first_step(self, stepper) -> float:
         return float(stepper.num.first_step)
+
+    #: boundaries that hold the gel at its prepared stretch (not symmetry planes)
+    HOLDING = ("substrate", "held_x", "held_y", "held_z")
+
+    def final_state_known(self, prob) -> bool:
+        """A gel held on part of its boundary (a bonded disc, a clamped face) has no
+        homogeneous final state, and gelswell no exact one for it."""
+        return not any(name in prob.tag for name in self.HOLDING)
 
     def verdict(self, stepper, tau: float) -> str | None:
         """Stop a run whose bath's stretch ratio has crossed the creasing threshold

@@ -148,7 +148,9 @@ class FemStepper:
         self.form = self.prob.form
         self.crossed = None        # the words of the bath's crossing of the creasing threshold
         eq = equilibrium.solve(params)
-        self.equilibrium_stretch = eq.stretch
+        # NaN: no exact final state for this run (a mesh held on part of its boundary)
+        self.equilibrium_stretch = (eq.stretch if self.form.final_state_known(self.prob)
+                                    else math.nan)
         # the size of the displacement field over the run (error_norm): the final one
         self.norm = DisplacementNorm(built, comm, abs(eq.stretch - 1.0))
         self.adaptive = self.num.stepping == "adaptive"

@@ -237,7 +237,9 @@ class SwellingResult:
         out["time_to_fraction_definition"] = (
             "first time at which (lambda - lambda(0)) / (lambda_eq - lambda(0)) reaches the "
             "fraction, lambda the surface stretch, lambda_eq the equilibrium stretch (the exact "
-            "final state); null if the run ended before")
+            "final state" + ("" if math.isfinite(self.equilibrium_stretch) else
+                             "; none is known for this run: its last stretch instead")
+            + "); null if the run ended before")
         ratio = self.series.get("surface_stretch_ratio")
         if ratio is not None:
             out["surface_stability"] = stability.report(self.time_h, ratio)
