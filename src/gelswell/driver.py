@@ -89,6 +89,55 @@ class Solver(Stepper, Protocol):
         ``completed`` its steps)."""
 
 
+class Progress:
+    """A run's progress (rank 0): a bar on a terminal, a line every :data:`EVERY_S` wall
+    seconds into a log; its beat (rank 0's clock, shared) also times the files written as
+    the run goes."""
+
+    def __init__(self, run: "Run", wanted: bool):
+        self.run, self.wanted = run, wanted
+        self.bar, self.log = None, False
+        self.last = run.wall0
+
+    def open(self) -> None:
+        run = self.run
+        if not (self.wanted and run.root):
+            return
+        import sys
+        if not sys.stderr.isatty():
+            self.log = True
+            return
+        from tqdm import tqdm
+        total = None if run.schedule.adaptive else len(run.schedule.grid) - 1
+        self.bar = tqdm(total=total, desc=f"{run.solver.name} {run.params.name}", unit="step",
+                        leave=False)
+
+    def beat(self, tau: float) -> bool:
+        """One accepted step; whether :data:`EVERY_S` has passed since the last beat (the
+        same answer on every rank)."""
+        run = self.run
+        if self.bar is not None:
+            self.bar.update(1)
+        now = _time.perf_counter()
+        if not run._bcast(now - self.last >= EVERY_S):
+            return False
+        self.last = now
+        if self.log and run.root:
+            import sys
+            hours = tau * run.seconds_per_tau / 3600.0
+            end = run.schedule.tau_end * run.seconds_per_tau / 3600.0
+            c = run.counts
+            sys.stderr.write(f"gelswell: {run.solver.name} {run.params.name}: t = {hours:.4g} h "
+                             f"of {end:.4g} h, {c.steps} steps ({c.rejected} rejected), "
+                             f"{now - run.wall0:.0f} s\n")
+            sys.stderr.flush()
+        return True
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
 class Run:
     """One run of ``solver`` on ``schedule``: the listener of the step loop.
 
@@ -115,10 +164,7 @@ class Run:
         self.meta = dict(meta or {})
         self.ringing_check = ringing_check
         self.warnings: list[str] = []
-        self.progress = progress
-        self.bar = None
-        self.log = False               # progress lines instead of a bar (stderr not a terminal)
-        self.last_beat = self.wall0
+        self.bar = Progress(self, progress)
         if self.out_dir is not None and self.root:
             outdir.reserve(self.out_dir)
         self.fields = self._open_fields(fields)
@@ -145,30 +191,10 @@ class Run:
         why = self.solver.verdict(tau)
         if why is not None:
             raise SolverFailure(why)
-        self._beat(tau)
-
-    def _beat(self, tau: float) -> None:
-        """Every :data:`EVERY_S` wall seconds (rank 0's clock): a progress line into a log,
-        and the files as far as the run has come, so that a run killed before its first
-        profile output time keeps its history."""
-        now = _time.perf_counter()
-        due = self._bcast(now - self.last_beat >= EVERY_S)
-        if not due:
-            return
-        self.last_beat = now
-        if self.log and self.root:
-            import sys
-            hours = tau * self.seconds_per_tau / 3600.0
-            end = self.schedule.tau_end * self.seconds_per_tau / 3600.0
-            c = self.counts
-            sys.stderr.write(f"gelswell: {self.solver.name} {self.params.name}: t = {hours:.4g} h "
-                             f"of {end:.4g} h, {c.steps} steps ({c.rejected} rejected), "
-                             f"{now - self.wall0:.0f} s\n")
-            sys.stderr.flush()
-        if self.out_dir is not None and tau > 0:
+        if self.bar.beat(tau) and self.out_dir is not None and tau > 0:
+            # the files as far as the run has come: a run killed before its first profile
+            # output time keeps its history
             self._save_progress(tau)
-        if self.bar is not None:
-            self.bar.update(1)
         if (self.schedule.damp_ringing and not self.schedule.adaptive
                 and self.counts.damped_from is None
                 and ringing_amplitude(self.recorder.values("stretch")) is not None):
@@ -282,24 +308,12 @@ class Run:
         return res
 
     # ---- the run ----
-    def _open_bar(self):
-        if not (self.progress and self.root):
-            return None
-        import sys
-        if not sys.stderr.isatty():
-            self.log = True
-            return None
-        from tqdm import tqdm
-        total = None if self.schedule.adaptive else len(self.schedule.grid) - 1
-        return tqdm(total=total, desc=f"{self.solver.name} {self.params.name}", unit="step",
-                    leave=False)
-
     def execute(self, start: dict | None = None) -> SwellingResult | None:
         """March to the end time (from the checkpoint position ``start`` if given); the
         result on rank 0 (None elsewhere), saved to ``out_dir``."""
         if start is None:
             self.accepted_initial()
-        self.bar = self._open_bar()
+        self.bar.open()
         marched = False
         try:
             run_loop(self.schedule, self.solver, self, self.counts, start)
@@ -319,8 +333,7 @@ class Run:
                 self._save_stopped(stop)
             raise stop from None
         finally:
-            if self.bar is not None:
-                self.bar.close()
+            self.bar.close()
             if self.fields is not None:
                 self.fields.close()
             self.warnings.extend(self.solver.close(marched))
