@@ -218,8 +218,9 @@ def coeffs(request):
 #: the files whose tests take longest (seconds of one process, measured: make check's
 #: durations), run first, so that pytest-xdist's processes (make check: one file each at a
 #: time) finish together; the other files follow in their usual order
-HEAVY_FILES = ("test_meshes.py", "test_faults.py", "test_demos.py", "test_paper.py",
-               "test_fitting.py", "test_sweep.py", "test_fem.py")
+HEAVY_FILES = ("test_paper.py", "test_meshes.py", "test_demos.py", "test_stability.py",
+               "test_faults.py", "test_robustness.py", "test_fitting.py", "test_hollow.py",
+               "test_sweep.py", "test_fem.py")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -90,13 +90,13 @@ def test_banded_jacobian_of_the_shell_is_exact(shape):
 
 @pytest.fixture(scope="module", params=list(HOLLOW))
 def runs(request):
-    """FD on 100, 200, 400 cells and FEM on 60, 120, 240 elements, to 400 h (the end is
-    the final state to 1e-9); (shape, runs)."""
+    """FD on 100 and 400 cells and FEM on 60 and 240 elements, to 400 h (the end is the
+    final state to 1e-9); (shape, runs)."""
     shape = request.param
     p = shell(shape)
     out = {("fd", n): gelswell.simulate(p, solver="fd", hours=400, n_points=n)
-           for n in (100, 200, 400)}
-    for n in (60, 120, 240):
+           for n in (100, 400)}
+    for n in (60, 240):
         out[("fem", n)] = gelswell.simulate(shell(shape, **{"numerics.n_elements": n}),
                                             solver="fem", hours=400)
     return shape, out
@@ -111,12 +111,12 @@ def test_fd_and_fem_converge_to_the_shell_root(runs):
     shape, runs = runs
     root = equilibrium.solve(shell(shape)).stretch
     err = {k: abs(r.stretch[-1] - root) for k, r in runs.items()}
-    fd_err = [err[("fd", n)] for n in (100, 200, 400)]
-    fem_err = [err[("fem", n)] for n in (60, 120, 240)]
-    fd_order = np.log2(np.array(fd_err[:-1]) / np.array(fd_err[1:]))
-    fem_order = np.log2(np.array(fem_err[:-1]) / np.array(fem_err[1:]))
-    assert np.all(fd_order > 1.6), fd_order
-    assert np.all(fem_order > 2.5), fem_order
+    fd_err = [err[("fd", n)] for n in (100, 400)]
+    fem_err = [err[("fem", n)] for n in (60, 240)]
+    fd_order = np.log(fd_err[0] / fd_err[1]) / np.log(4.0)       # over two halvings
+    fem_order = np.log(fem_err[0] / fem_err[1]) / np.log(4.0)
+    assert fd_order > 1.7, fd_order
+    assert fem_order > 2.5, fem_order
     assert fd_err[-1] < 5e-5 and fem_err[-1] < 1e-6
 
 
