@@ -56,6 +56,12 @@ def received() -> str | None:
     return _received[-1] if _received else None
 
 
+def count() -> int:
+    """How many signals were received since :func:`install` (a run compares it with the
+    count at its start: a signal of an earlier run of the process is not its own)."""
+    return len(_received)
+
+
 def ignore():
     """Ignore SIGINT and SIGTERM from here on (an interrupted command on its way out); returns
     a function that puts the handlers of :func:`install` back."""

@@ -147,6 +147,7 @@ class FemStepper:
         self.x = compat.petsc_vec(self.prob.w)
         self.form = self.prob.form
         self.crossed = None        # the words of the bath's crossing of the creasing threshold
+        self.signals_at_start = signals.count()
         eq = equilibrium.solve(params)
         # NaN: no exact final state for this run (a mesh held on part of its boundary)
         self.equilibrium_stretch = (eq.stretch if self.form.final_state_known(self.prob)
@@ -194,7 +195,7 @@ class FemStepper:
         the initial iterate ``guess`` (the adaptive loop's predictor) if it is usable, else
         from ``w_n``.  None, MERGE, or raises StepRejected (RunInterrupted after a signal that
         a PETSc callback swallowed)."""
-        if signals.received() is not None:
+        if signals.count() > self.signals_at_start:
             raise RunInterrupted(signals.received())
         prob = self.prob
         prob.dt.value = dt
@@ -311,7 +312,7 @@ class FemStepper:
     def translate(self, exc: Exception) -> Exception | None:
         if not isinstance(exc, PETSc.Error):
             return None
-        if signals.received() is None:
+        if signals.count() <= self.signals_at_start:     # no signal of this run's
             return ParameterError(petsc_error_sentence(exc))
         # a signal inside a PETSc callback comes out as a PETSc error (petsc4py 3.22)
         return RunInterrupted(signals.received())
