@@ -92,6 +92,10 @@ class DomainGuard:
         self.strict = False
         self.refused = False
 
+    def restart(self, halvings: int = 0) -> None:
+        """Set the count of step halvings (a new run: 0; a resumed one: its checkpoint's)."""
+        self.halvings = halvings
+
     @contextmanager
     def attempt(self, strict: bool):
         """A Newton solve with the guard ``strict`` (or not), unset afterwards."""
@@ -171,6 +175,10 @@ class AdaptiveNewtonTest:
         self.accepted_early = 0
         self._f0 = self._f_prev = 0.0     # the step's first and the last residual norm
         self._halvings = 0
+
+    def restart(self, accepted_early: int = 0) -> None:
+        """Set the count of iterates accepted early (a resumed run: its checkpoint's)."""
+        self.accepted_early = accepted_early
 
     def for_step(self, norm, x_old, tol) -> None:
         """The error measure of the next step: ``norm(update, iterate, x_old) / tol``."""
@@ -347,7 +355,7 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
     """The :class:`Snes` of the mixed problem ``prob`` with its Dirichlet ``bcs``
     (``parts``: those of :func:`snes_parts`, made here if not given)."""
     problem, b, A, guard = parts or snes_parts(prob, bcs, comm, numerics)
-    guard.halvings = 0
+    guard.restart()
     snes = PETSc.SNES().create(comm)
     snes.setOptionsPrefix(OPTIONS_PREFIX)
     mesh = prob.form.iterative            # a mesh's formulation (fem/formulation.py)

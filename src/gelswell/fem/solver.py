@@ -303,9 +303,9 @@ class FemStepper:
         self.flux_consistent = values["flux_consistent"]
         self.flux_pointwise = values["flux_pointwise"]
         self.mu_start = values["mu_start"]
-        self.guard.halvings = values["halvings"]
+        self.guard.restart(values["halvings"])
         if self.newton_test is not None:
-            self.newton_test.accepted_early = values.get("accepted_early", 0)
+            self.newton_test.restart(values.get("accepted_early", 0))
         self.counters.update({k: v for k, v in values["counters"].items()
                               if k != "linear_solver"})
 
