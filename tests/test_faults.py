@@ -329,17 +329,21 @@ def test_run_into_the_folder_of_another_run_clears_its_files(tmp_path):
 
 
 # ------------------------------------------------------------------- full disk ----
-@pytest.fixture
-def tiny_disk(tmp_path):
+def _tmpfs(folder: Path, size: str):
+    """A tmpfs of ``size`` mounted at ``folder`` for a test (skipped where it cannot be)."""
     if os.geteuid() != 0:
         pytest.skip("mounting a tmpfs needs root")
-    d = tmp_path / "tiny"
-    d.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(d)],
+    folder.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)],
                       capture_output=True).returncode != 0:
         pytest.skip("cannot mount a tmpfs here")
-    yield d
-    subprocess.run(["umount", str(d)], capture_output=True)
+    yield folder
+    subprocess.run(["umount", str(folder)], capture_output=True)
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    yield from _tmpfs(tmp_path / "tiny", "64k")
 
 
 @pytest.mark.parametrize("solver", ["fem", "fd"])
@@ -470,15 +474,7 @@ def test_mpi_failure_paths_end(tmp_path, args, status, words):
 @pytest.fixture
 def small_disk(tmp_path):
     """A 120 KiB tmpfs: room for a sweep's table, not for its figures and json too."""
-    if os.geteuid() != 0:
-        pytest.skip("mounting a tmpfs needs root")
-    d = tmp_path / "small"
-    d.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=120k", "tmpfs", str(d)],
-                      capture_output=True).returncode != 0:
-        pytest.skip("cannot mount a tmpfs here")
-    yield d
-    subprocess.run(["umount", str(d)], capture_output=True)
+    yield from _tmpfs(tmp_path / "small", "120k")
 
 
 def test_a_disk_that_fills_in_a_sweep_is_one_sentence(small_disk):

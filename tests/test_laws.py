@@ -105,12 +105,15 @@ def test_the_generic_membrane_pressure_is_eq_21(coeffs):
     np.testing.assert_allclose(g.pressure_dlam(lam, k), p.pressure_dlam(lam, k), rtol=1e-10)
 
 
-@pytest.mark.parametrize("case", ["free", "membrane-2.24MPa"])
-def test_a_law_written_differently_gives_the_same_run(case):
-    """The paper's chi through the generic derivation: the same root to 1e-13 and the same FD
-    history to 1e-9 (round-off apart, the same law)."""
+@pytest.mark.parametrize("case, key, generic", [
+    ("free", "material.mixing", "paper-generic-test"),
+    ("membrane-2.24MPa", "material.mixing", "paper-generic-test"),
+    ("membrane-2.24MPa", "material.network", "neo-hookean-generic-test")])
+def test_a_law_written_differently_gives_the_same_run(case, key, generic):
+    """The paper's chi and the neo-Hookean network through the generic derivations: the same
+    root to 1e-13 and the same FD history to 1e-9 (round-off apart, the same law)."""
     a = preset(case).with_values({"numerics.stepping": "geometric", "numerics.n_steps": 60})
-    b = a.with_values({"material.mixing": "paper-generic-test"})
+    b = a.with_values({key: generic})
     assert equilibrium.solve(b).stretch == pytest.approx(equilibrium.solve(a).stretch,
                                                          rel=1e-13)
     ra, rb = (simulate(p, solver="fd", hours=5, n_points=60) for p in (a, b))
@@ -194,18 +197,6 @@ def test_network_derivatives_are_the_energys(coeffs, name):
 
                 fd = (W(F + d) - W(F - d)) / 2e-6
                 assert P[i, j] == pytest.approx(fd, rel=1e-6, abs=1e-9 * coeffs.n)
-
-
-def test_a_network_written_differently_gives_the_same_run():
-    """The neo-Hookean network through the generic derivation: the same root to 1e-13 and
-    the same FD history to 1e-9."""
-    a = preset("membrane-2.24MPa").with_values({"numerics.stepping": "geometric",
-                                                "numerics.n_steps": 60})
-    b = a.with_values({"material.network": "neo-hookean-generic-test"})
-    assert equilibrium.solve(b).stretch == pytest.approx(equilibrium.solve(a).stretch,
-                                                         rel=1e-13)
-    ra, rb = (simulate(p, solver="fd", hours=5, n_points=60) for p in (a, b))
-    np.testing.assert_allclose(rb.stretch, ra.stretch, rtol=1e-9)
 
 
 def test_a_users_network_on_both_solvers():

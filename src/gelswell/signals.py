@@ -62,15 +62,10 @@ def count() -> int:
     return len(_received)
 
 
-def ignore():
-    """Ignore SIGINT and SIGTERM from here on (an interrupted command on its way out); returns
-    a function that puts the handlers of :func:`install` back."""
-    previous = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
-
-    def restore() -> None:
-        for s, h in previous.items():
-            signal.signal(s, h)
-    return restore
+def ignore() -> None:
+    """Ignore SIGINT and SIGTERM from here on (an interrupted command on its way out)."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)
 
 
 def install():

@@ -180,8 +180,10 @@ def _holder(path: Path) -> int | None:
         pid = int(pid)
     except (OSError, ValueError):
         return None
-    if host != socket.gethostname() or pid == os.getpid():
-        return None if pid == os.getpid() else pid   # another host's: assume alive
+    if pid == os.getpid() and host == socket.gethostname():
+        return None                                   # this process's own
+    if host != socket.gethostname():
+        return pid                                    # another host's: assume alive
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
