@@ -12,6 +12,8 @@ docs/stability.md), against independent references:
 """
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from conftest import one_sentence, run_cli
@@ -156,7 +158,8 @@ def test_a_mesh_run_that_crosses_stops_there(tmp_path, capsys):
     assert not res.complete
     r = res.series["surface_stretch_ratio"]
     assert r[-1] > 2.4 and np.all(r[:-1] <= 2.4)
-    assert f"{res.time_h[-1]:.5g}" in words
+    printed = re.search(r"at t = ([0-9.eE+-]+) h", words)
+    assert printed and float(printed.group(1)) == pytest.approx(res.time_h[-1], rel=1e-5)
 
 
 def test_cli_reports_the_windows(tmp_path, capsys):
