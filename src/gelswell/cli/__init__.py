@@ -1,7 +1,8 @@
 """Command-line interface: ``gelswell COMMAND --help``.
 
 Each command is a thin module of this package over the library: ``equilibrium`` (and
-``presets``), ``run``, ``paper``, ``linear``, ``sweep`` and ``fit``; each has ``add(subparsers)``.
+``presets``), ``run``, ``stability``, ``paper``, ``linear``, ``sweep`` and ``fit``; each has
+``add(subparsers)``.
 Bad input gets one sentence on stderr and exit status 2; a run that cannot converge says
 where it stopped and keeps what it computed (exit status 3).
 """
@@ -20,7 +21,7 @@ from gelswell.errors import EquilibriumError, ParameterError
 from gelswell.mpi import launched_rank, launched_size
 
 #: the command modules, in the order of ``gelswell --help``
-COMMANDS = ("equilibrium", "run", "paper", "linear", "sweep", "fit")
+COMMANDS = ("equilibrium", "run", "stability", "paper", "linear", "sweep", "fit")
 PETSC_PREFIX = "-gelswell_"
 #: the errors of a write to a full, over-quota or read-only disk
 DISK_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG}

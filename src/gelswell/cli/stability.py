@@ -1,0 +1,77 @@
+"""``gelswell stability``: the linear stability of a 1-D run's stored states against surface
+modes (:mod:`gelswell.model.linear_stability`; docs/stability.md)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from gelswell.errors import ParameterError
+from gelswell.model import linear_stability as ls
+
+
+def add(subparsers) -> None:
+    """Register ``gelswell stability`` (called by :func:`gelswell.cli.build_parser`)."""
+    q = subparsers.add_parser(
+        "stability", help="linear stability of a 1-D run's states against surface modes",
+        description="Perturbs every stored profile of a 1-D run (gelswell run --out RUN; "
+        "numerics.n_profiles sets how many) with surface modes (sphere: degree l; cylinder: "
+        "azimuthal n, with --axial-k; slab: k H) in the drained and the undrained limit, and "
+        "writes stability.csv (margin per time and mode), stability.json (the windows, the "
+        "onset, the critical mode and its wavelength) and stability.png/pdf into the run's "
+        "folder or --out. A negative margin: the mode grows (docs/stability.md).")
+    q.add_argument("run", metavar="RUN", help="the folder of a 1-D run")
+    q.add_argument("--modes", metavar="LIST", help="comma-separated mode numbers (default: "
+                   "30 spread logarithmically from 2, or k H = 0.5, to 2000)")
+    q.add_argument("--elements", type=int, default=24, metavar="N",
+                   help="quadratic elements of the analysis grid (default 24)")
+    q.add_argument("--axial-k", type=float, default=0.0, metavar="K",
+                   help="cylinder: the axial wavenumber k a of the modes (default 0)")
+    q.add_argument("--limit", choices=["both", *ls.LIMITS], default="both",
+                   help="the limit of the solvent's motion (default both)")
+    q.add_argument("--no-figure", action="store_true", help="skip stability.png/pdf")
+    q.add_argument("--out", metavar="DIR", help="folder of the outputs (default: RUN)")
+    q.set_defaults(func=cmd_stability)
+
+
+def _modes(text):
+    if text is None:
+        return None
+    try:
+        vals = [float(x) for x in text.split(",")]
+    except ValueError:
+        vals = []
+    if not vals or not all(math.isfinite(v) for v in vals):
+        raise ParameterError(f"--modes {text!r} is not a comma-separated list of numbers.")
+    return vals
+
+
+def cmd_stability(args) -> int:
+    from gelswell.results import SwellingResult
+    run = Path(args.run)
+    if not (run / "summary.json").is_file() or not (run / "profiles.npz").is_file():
+        raise ParameterError(f"{str(run)!r} is not the folder of a run (no summary.json and "
+                             "profiles.npz): give the --out of gelswell run.")
+    limits = ls.LIMITS if args.limit == "both" else (args.limit,)
+    res = SwellingResult.load(run)
+    an = ls.analyse(res, _modes(args.modes), limits=limits, elements=args.elements,
+                    axial_k=args.axial_k)
+    out = Path(args.out) if args.out else run
+    paths = an.save(out)
+    if not args.no_figure:
+        paths += an.figure(out)
+    for lim in limits:
+        on = an.onset(lim)
+        wins = ", ".join(f"{a:.3g}-" + ("end" if b is None else f"{b:.3g}") for a, b in
+                         on["windows_h"])
+        if on["onset_h"] is None:
+            print(f"{lim}: stable at every stored time (least margin {on['least_margin']:.3g} "
+                  f"at {on['least_margin_h']:.3g} h)")
+        else:
+            edge = " (the shortest mode computed: the surface's own)" \
+                if on.get("mode_is_largest") else ""
+            print(f"{lim}: unstable over {wins} h; onset {on['onset_h']:.3g} h, critical "
+                  f"{an.mode_name} = {on['mode']:g}{edge}, wavelength "
+                  f"{on['wavelength_dry_m'] * 1e3:.3g} mm dry, "
+                  f"{on['wavelength_current_m'] * 1e3:.3g} mm swollen")
+    print("outputs: " + ", ".join(p.name for p in paths) + f" in {out}/")
+    return 0
