@@ -30,6 +30,7 @@ from gelswell.errors import ParameterError
 from gelswell.model import constitutive as cl
 from gelswell.model import linear_stability as ls
 from gelswell.model import membrane
+from gelswell.studies import stability as st
 
 
 def coefficients(preset="membrane-2.24MPa", **values):
@@ -345,8 +346,8 @@ def test_penalty_matches_the_exact_elimination(tmp_path):
     res = gelswell.simulate(gelswell.preset("free").with_values(
         {"numerics.n_profiles": 6, "numerics.fd_points": 80}), "fd", hours=1)
     modes = [3, 30, 300]
-    a = ls.analyse(res, modes, limits=("undrained",))
-    b = ls.analyse(res, modes, limits=("undrained",), exact=True)
+    a = st.analyse(res, modes, limits=("undrained",))
+    b = st.analyse(res, modes, limits=("undrained",), exact=True)
     assert np.max(np.abs(a.margin["undrained"] - b.margin["undrained"])) < 1e-5
 
 
@@ -367,7 +368,7 @@ def test_grid_convergence_of_a_run(ramp_run):
     """The onset times change by less than 1 % between the two finest analysis grids, and
     the critical modes are the same."""
     modes = ls.default_modes("sphere", 20)
-    ons = {E: ls.analyse(ramp_run, modes, elements=E).summary()["limits"] for E in (12, 24, 48)}
+    ons = {E: st.analyse(ramp_run, modes, elements=E).summary()["limits"] for E in (12, 24, 48)}
     for lim in ls.LIMITS:
         t = [ons[E][lim]["onset_h"] for E in (12, 24, 48)]
         assert all(x is not None for x in t)
@@ -382,7 +383,7 @@ def test_fem_and_fd_give_the_same_windows():
     """The free gel's jump (paper preset): the windows' ends from an FEM and an FD run agree
     to 2 %, the undrained one ends after the surface ratio falls below Biot's."""
     p = gelswell.preset("free").with_values({"numerics.n_profiles": 40})
-    a = {s: ls.analyse(gelswell.simulate(p, s, hours=1)) for s in ("fem", "fd")}
+    a = {s: st.analyse(gelswell.simulate(p, s, hours=1)) for s in ("fem", "fd")}
     for lim in ls.LIMITS:
         ends = [a[s].windows(lim)[0][1] for s in ("fem", "fd")]
         assert ends[0] == pytest.approx(ends[1], rel=0.02)

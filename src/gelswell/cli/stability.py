@@ -7,6 +7,7 @@ from pathlib import Path
 
 from gelswell.errors import ParameterError
 from gelswell.model import linear_stability as ls
+from gelswell.studies import stability as st
 
 
 def add(subparsers) -> None:
@@ -53,7 +54,7 @@ def cmd_stability(args) -> int:
                              "profiles.npz): give the --out of gelswell run.")
     limits = ls.LIMITS if args.limit == "both" else (args.limit,)
     res = SwellingResult.load(run)
-    an = ls.analyse(res, _modes(args.modes), limits=limits, elements=args.elements,
+    an = st.analyse(res, _modes(args.modes), limits=limits, elements=args.elements,
                     axial_k=args.axial_k)
     out = Path(args.out) if args.out else run
     paths = an.save(out)
