@@ -16,6 +16,11 @@ Usage::
     python3 meshes/generate.py SHAPE --dofs N --out P   # a mesh of about N solver dofs
     python3 meshes/generate.py all      # regenerate every committed mesh (needs gmsh)
     python3 meshes/generate.py check    # check the committed meshes (needs only meshio)
+    python3 meshes/generate.py check my.msh [--shape disc]   # a mesh of your own
+
+``check`` of a file of one's own checks its topology and groups (names, dimensions, every
+boundary facet in exactly one group, the symmetry planes and the axis on their planes); its
+bath surface is checked against a shape only when ``--shape`` names one.
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ SHAPE_GROUPS = {
     "spheroid-axisymmetric": ("bath", "axis", "symmetry_z"),
     "cylinder-axisymmetric": ("bath", "axis", "symmetry_z", "held_z"),
     "cube-octant": ("bath", "symmetry_x", "symmetry_y", "symmetry_z"),
+    "disc-axisymmetric": ("bath", "axis", "substrate"),
 }
 SHAPE_DIM = {name: 2 if name.endswith("-axisymmetric") else 3 for name in SHAPE_GROUPS}
 BOUNDARY_NAMES = ("bath", "axis", "symmetry_x", "symmetry_y", "symmetry_z", "held_z",
@@ -61,6 +67,8 @@ COMMITTED = {
     "cylinder-axisymmetric": ("cylinder-axisymmetric",
                               {"length": 4.0, "size": 0.11, "bath_size": 0.033}),
     "cube-octant-coarse": ("cube-octant", {"size": 0.7, "bath_size": 0.2}),
+    "disc-axisymmetric": ("disc-axisymmetric", {"radius": 2.0, "thickness": 0.5, "size": 0.1,
+                                                "bath_size": 0.03}),
 }
 
 
@@ -243,12 +251,34 @@ def cube_octant(out, size: float = 0.7, bath_size: float = 0.2,
         return _mesh_and_write(gmsh, 3, out)
 
 
+def disc_axisymmetric(out, radius: float = 2.0, thickness: float = 0.5, size: float = 0.1,
+                      bath_size: float = 0.03, grade_width: float = GRADE_WIDTH,
+                      verbose: bool = False) -> dict:
+    """A disc bonded to a rigid substrate (the classic creasing geometry): the rectangle
+    0 <= x <= radius, 0 <= y <= thickness.  Groups gel, substrate (y = 0), axis (x = 0) and
+    bath (the top face y = thickness and the rim x = radius); graded toward the bath.  With a
+    large radius over thickness its centre is the bonded layer of the 1-D ``slab`` (dry
+    thickness = ``geometry.a`` times ``thickness``)."""
+    with _gmsh_model("disc-axisymmetric", verbose) as gmsh:
+        geo = gmsh.model.geo
+        p = [geo.addPoint(x, y, 0) for x, y in ((0, 0), (radius, 0), (radius, thickness),
+                                                (0, thickness))]
+        bottom, rim, top, axis = (geo.addLine(p[i], p[(i + 1) % 4]) for i in range(4))
+        surface = geo.addPlaneSurface([geo.addCurveLoop([bottom, rim, top, axis])])
+        geo.synchronize()
+        _tag_groups(gmsh, 2, [surface], {"bath": [rim, top], "axis": [axis],
+                                         "substrate": [bottom]})
+        _grade(gmsh, 2, [rim, top], size, bath_size, grade_width)
+        return _mesh_and_write(gmsh, 2, out)
+
+
 SHAPES = {
     "sphere-axisymmetric": sphere_axisymmetric,
     "sphere-octant": sphere_octant,
     "spheroid-axisymmetric": spheroid_axisymmetric,
     "cylinder-axisymmetric": cylinder_axisymmetric,
     "cube-octant": cube_octant,
+    "disc-axisymmetric": disc_axisymmetric,
 }
 
 
@@ -322,6 +352,10 @@ def _bath_residual(shape: str, params: dict, x: np.ndarray) -> np.ndarray:
         return x[:, 0] - 1.0
     if shape == "cube-octant":
         return x.max(axis=1) - 1.0
+    if shape == "disc-axisymmetric":
+        radius = params.get("radius", x[:, 0].max())
+        thickness = params.get("thickness", x[:, 1].max())
+        return np.minimum(np.abs(x[:, 0] - radius), np.abs(x[:, 1] - thickness))
     raise ValueError(f"unknown shape {shape!r}")
 
 
@@ -335,6 +369,8 @@ def _plane_residual(name: str, dim: int, x: np.ndarray, params: dict) -> np.ndar
         return x[:, 2]
     if name == "held_z" and "length" in params:
         return x[:, dim - 1] - params["length"]
+    if name == "substrate" and "thickness" in params:   # the disc's: its bottom face
+        return x[:, dim - 1]
     return None
 
 
@@ -412,9 +448,8 @@ def check_file(path, shape: str | None = None, params: dict | None = None) -> tu
     dim, names = _check_names(mesh, shape, errors)
     if dim is None:
         return errors, {}
-    if shape is None:
-        shape = _infer_shape(Path(path).stem, dim, set(names.values()))
-    notes = [] if shape else ["bath surface not checked: unknown shape (give --shape)"]
+    notes = [] if shape else ["bath surface not checked against a shape (name one with "
+                              "--shape to check it)"]
     cells, facets = _read_blocks(mesh, dim, names, errors)
     x = mesh.points
     if dim == 2 and (np.abs(x[:, 2]).max() > 0 or x[:, 0].min() < -1e-12):
@@ -433,20 +468,6 @@ def check_file(path, shape: str | None = None, params: dict | None = None) -> tu
     counts = {"shape": shape, "notes": notes, **mesh_counts(cells, dim)}
     counts["facets"] = {name: len(data) for name, data in facets.items()}
     return errors, counts
-
-
-def _infer_shape(stem: str, dim: int, groups: set) -> str | None:
-    """The shape of a file not in COMMITTED, checked without --shape: from its groups and name.
-
-    2-D: a cylinder if it has held_z, else a spheroid (the sphere is the spheroid of aspect 1,
-    its semi-axes taken from the bath's extent); 3-D: by the word sphere or cube in the name.
-    """
-    if dim == 2:
-        return "cylinder-axisymmetric" if "held_z" in groups else "spheroid-axisymmetric"
-    for word, shape in (("sphere", "sphere-octant"), ("cube", "cube-octant")):
-        if word in stem:
-            return shape
-    return None
 
 
 def run_check(files: list, shape: str | None, params: dict) -> int:
@@ -518,6 +539,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--equatorial", type=float,
                         help="spheroid: equatorial semi-axis (default: the unit sphere's volume)")
     parser.add_argument("--length", type=float, help="cylinder: half-length L (default 4)")
+    parser.add_argument("--radius", type=float, help="disc: radius (default 2)")
+    parser.add_argument("--thickness", type=float, help="disc: thickness (default 0.5)")
     parser.add_argument("--grade-width", type=float,
                         help=f"distance over which the size grows (default {GRADE_WIDTH})")
     parser.add_argument("--shape", help="check: the shape of files not in the committed set")
@@ -528,7 +551,8 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list | None = None) -> int:
     args = _parser().parse_args(argv)
-    names = ("size", "bath_size", "aspect", "equatorial", "length", "grade_width")
+    names = ("size", "bath_size", "aspect", "equatorial", "length", "radius", "thickness",
+             "grade_width")
     params = {k: getattr(args, k) for k in names if getattr(args, k) is not None}
     if args.target == "check":
         shape = _resolve_shape(args.shape) if args.shape else None

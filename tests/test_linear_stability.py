@@ -364,6 +364,7 @@ def ramp_run(tmp_path_factory):
     return res
 
 
+@pytest.mark.slow
 def test_grid_convergence_of_a_run(ramp_run):
     """The onset times change by less than 1 % between the two finest analysis grids, and
     the critical modes are the same."""

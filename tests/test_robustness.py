@@ -49,6 +49,44 @@ def test_a_crawling_run_gives_up(capsys, tmp_path):
     assert not res.complete and res.tau.size > 100
 
 
+class _FakeClock:
+    """A wall clock that advances 10 s per reading."""
+
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self):
+        self.t += 10.0
+        return self.t
+
+
+def test_a_stalled_run_gives_up_within_a_minute(monkeypatch, tmp_path):
+    """A mesh run (J0 = 10 on the 9k-dof axisymmetric sphere) crept on accepted steps of
+    1e-15 h, alternately halved and doubled, for minutes: the crawl rule never fired. A run
+    now gives up once 60 s of wall time and 20 step attempts pass without its time growing by
+    1e-3 of itself: here with a clock that runs 10 s per reading, on the crawling J0 = 1.0001
+    (exit 3, the outputs kept)."""
+    from gelswell import stepping
+    from gelswell.errors import SolverFailure
+    monkeypatch.setattr(stepping, "clock", _FakeClock())
+    p = gelswell.preset("free").with_values({"material.J0": 1.0001})
+    with pytest.raises(SolverFailure, match="s of wall time and 2[0-9] step attempts: the "
+                       "run has stalled"):
+        gelswell.simulate(p, "fem", hours=1, out_dir=tmp_path / "o")
+    res = gelswell.SwellingResult.load(tmp_path / "o")
+    assert not res.complete and res.tau.size > 1
+
+
+@pytest.mark.parametrize("solver", ["fd", "fem"])
+def test_a_run_that_progresses_does_not_stall(solver, monkeypatch):
+    """The same clock (10 s per reading) on the paper's free gel: every step grows the time
+    by more than 1e-3 of itself or reaches an output time, so the run completes."""
+    from gelswell import stepping
+    monkeypatch.setattr(stepping, "clock", _FakeClock())
+    res = gelswell.simulate(gelswell.preset("free"), solver, hours=20)
+    assert res.complete and res.final_stretch == pytest.approx(3.1876, abs=2e-3)
+
+
 # ---- --resume silently ignored options ----
 @pytest.mark.parametrize("extra, name", [(["--preset", "membrane-2.24MPa"], "--preset"),
                                          (["--no-fields"], "--no-fields"),

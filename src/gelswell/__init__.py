@@ -14,6 +14,7 @@ from gelswell.model.equilibrium import solve as equilibrium_state
 from gelswell.model.parameters import Parameters
 from gelswell.model.presets import PAPER_CASES, PRESETS, load, preset
 from gelswell.results import SwellingResult
+from gelswell.results.fields import Fields, read_fields
 
-__all__ = ["PAPER_CASES", "PRESETS", "ParameterError", "Parameters", "SolverFailure",
-           "SwellingResult", "equilibrium_state", "load", "preset", "simulate"]
+__all__ = ["PAPER_CASES", "PRESETS", "Fields", "ParameterError", "Parameters", "SolverFailure",
+           "SwellingResult", "equilibrium_state", "load", "preset", "read_fields", "simulate"]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from time import monotonic as clock
 from typing import Protocol
 
 import numpy as np
@@ -93,6 +94,13 @@ STRETCH = 0.2
 #: accepted adaptive steps in a row that may each need a halving before the run gives up
 MAX_CRAWL = 100
 MAX_MERGES = 20
+#: a run stalls when, for STALL_S seconds of wall time and at least STALL_ATTEMPTS step
+#: attempts, its time has not grown by STALL_PROGRESS of itself (nor reached an output time):
+#: it then gives up (steps that are accepted but far too small, or alternately halved and
+#: grown, escape the crawl rule)
+STALL_S = 60.0
+STALL_ATTEMPTS = 20
+STALL_PROGRESS = 1e-3
 
 
 class StepRejected(Exception):
@@ -364,6 +372,8 @@ class _Adaptive:
         self.failures = self.merges = 0
         self.halved = False         # the step being tried was halved after a Newton failure
         self.crawl = 0              # accepted steps in a row that each needed a halving
+        self._progress_mark()
+        self.mark_stop = self.next_stop
 
     def position(self) -> dict:
         return {"tau": self.tau, "dt": self.dt, "steps_done": self.done,
@@ -381,11 +391,31 @@ class _Adaptive:
             return target - self.tau, True
         return step, False
 
+    def _progress_mark(self):
+        """Remember the time reached, the wall time and the attempts made so far."""
+        self.mark_tau, self.mark_wall, self.mark_attempts = self.tau, clock(), 0
+
+    def _stalled(self, step) -> None:
+        """Give up when the run has stalled (:data:`STALL_S`)."""
+        from gelswell.errors import SolverFailure
+        if self.tau >= self.mark_tau * (1 + STALL_PROGRESS) or self.next_stop != self.mark_stop:
+            self._progress_mark()
+            self.mark_stop = self.next_stop
+            return
+        self.mark_attempts += 1
+        waited = clock() - self.mark_wall
+        if waited >= STALL_S and self.mark_attempts >= STALL_ATTEMPTS:
+            raise SolverFailure(self.give_up(
+                self.tau, step, f"its time grew by less than {STALL_PROGRESS:g} of itself over "
+                f"{waited:.0f} s of wall time and {self.mark_attempts} step attempts: the run "
+                "has stalled"))
+
     def attempt(self):
         """Try one step; True/False (accepted, landing on an output time or not), None if
         it is to be tried again."""
         from gelswell.errors import SolverFailure
         step, landing = self._step()
+        self._stalled(step)
         if not self.tau + step > self.tau:
             # halved below the resolution of the time reached: no step can be taken
             raise SolverFailure(self.give_up(self.tau, step, "the step fell below the "

@@ -1,6 +1,7 @@
 """``gelswell run``: one transient simulation into an output folder."""
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -48,10 +49,12 @@ def _report(res, name: str, solver: str, out: Path) -> int:
         s = res.summary()
         t95 = s["time_to_95pct_h"]
         t95_text = f"after {t95:.3g} h" if t95 is not None else "not reached yet"
+        eq = s["equilibrium_stretch"]
+        eq_text = (f"equilibrium {eq:.6f}" if eq is not None and math.isfinite(eq) else
+                   "no homogeneous equilibrium: the change is measured to the last stretch")
         print(f"{name} ({solver}, time scale '{res.time_scale}'): "
               f"final stretch {s['final_stretch']:.6f} at {s['t_end_h']:.3g} h "
-              f"(equilibrium {s['equilibrium_stretch']:.6f}); "
-              f"95 % of the change {t95_text}; outputs in {out}/")
+              f"({eq_text}); 95 % of the change {t95_text}; outputs in {out}/")
         words = stability.describe(s.get("surface_stability", {}))
         if words is not None:
             print(f"surface: {words}")

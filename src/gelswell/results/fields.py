@@ -1,0 +1,66 @@
+"""``gelswell.read_fields``: the fields a run wrote into ``fields.xdmf`` (every field at every
+output time; :mod:`gelswell.results.xdmf`), read back by meshio as named arrays."""
+from __future__ import annotations
+
+import io
+from contextlib import redirect_stdout
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gelswell.errors import OutputError
+
+
+@dataclass
+class Fields:
+    """The mesh and the fields of a run's ``fields.xdmf``.
+
+    ``points`` (n, 3) are the reference (dry) coordinates in units of ``geometry.a`` (1-D:
+    the dry coordinate in the first column), ``cells`` meshio's cell blocks, ``time_h`` the
+    output times (hours), and ``data[name]`` the values of each field at every output time,
+    shaped (times, points) or (times, points, components) (docs/output.md lists the names)."""
+
+    points: np.ndarray
+    cells: list
+    time_h: np.ndarray
+    data: dict
+
+    @property
+    def names(self) -> list:
+        return sorted(self.data)
+
+    def at(self, name: str, time_h: float | None = None) -> np.ndarray:
+        """The field ``name`` at the output time nearest ``time_h`` (default: the last)."""
+        if name not in self.data:
+            raise OutputError(f"no field {name!r} in these fields: they are "
+                              + ", ".join(self.names) + ".")
+        k = -1 if time_h is None else int(np.argmin(np.abs(self.time_h - time_h)))
+        return self.data[name][k]
+
+
+def read_fields(out_dir) -> Fields:
+    """Read ``out_dir/fields.xdmf`` (and its ``fields.h5``) written by a run."""
+    if not isinstance(out_dir, (str, Path)) or not str(out_dir).strip():
+        raise OutputError(f"read_fields takes the folder of a run, not "
+                          f"{type(out_dir).__name__} {out_dir!r:.60}.")
+    path = Path(out_dir) / "fields.xdmf"
+    if not path.is_file():
+        raise OutputError(f"{str(out_dir)!r} holds no fields.xdmf: the run was made with "
+                          "--no-fields, or this is not the folder of a run.")
+    import meshio
+    try:
+        with redirect_stdout(io.StringIO()), meshio.xdmf.TimeSeriesReader(str(path)) as rd:
+            points, cells = rd.read_points_cells()
+            times, steps = [], []
+            for k in range(rd.num_steps):
+                t, point_data, _ = rd.read_data(k)
+                times.append(float(t))
+                steps.append({n: np.asarray(v) for n, v in point_data.items()})
+    except (OSError, KeyError, ValueError, IndexError) as exc:
+        raise OutputError(f"{path} cannot be read ({type(exc).__name__}: {exc}); a run "
+                          "stopped while writing it leaves it incomplete.") from exc
+    names = sorted(set().union(*steps)) if steps else []
+    data = {n: np.stack([s[n] for s in steps]) for n in names if all(n in s for s in steps)}
+    return Fields(points=np.asarray(points), cells=list(cells), time_h=np.asarray(times),
+                  data=data)
