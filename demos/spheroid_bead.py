@@ -106,16 +106,12 @@ def run_or_load(case: str, out: Path) -> tuple[SwellingResult, float | None]:
 
 # ------------------------------------------------------------- the XDMF fields ----
 def read_fields(folder: Path) -> tuple[np.ndarray, list[tuple[float, dict]]]:
-    """Mesh points (r, z) and [(t_h, point_data)] of ``fields.xdmf``, by meshio (gelswell
-    writes every field of an output time into one grid of one temporal collection)."""
-    import meshio
-    with meshio.xdmf.TimeSeriesReader(str(folder / "fields.xdmf")) as reader:
-        points, _ = reader.read_points_cells()
-        steps = []
-        for k in range(reader.num_steps):
-            t, point_data, _ = reader.read_data(k)
-            steps.append((t, {name: np.asarray(v) for name, v in point_data.items()}))
-    return np.asarray(points)[:, :2], steps
+    """Mesh points (r, z) and [(t_h, point_data)] of ``fields.xdmf``, by
+    :func:`gelswell.read_fields` (every field at every output time)."""
+    fields = gelswell.read_fields(folder)
+    steps = [(float(t), {name: values[k] for name, values in fields.data.items()})
+             for k, t in enumerate(fields.time_h)]
+    return fields.points[:, :2], steps
 
 
 class Bath:

@@ -131,3 +131,16 @@ def test_a_law_by_module_and_attribute_on_the_command_line(tmp_path):
         assert summary["parameters"]["material.permeability"] == law
         stretch[law] = summary["final_stretch"]
     assert stretch["own_permeability:HolmesMow"] < 0.97 * stretch["paper"]
+
+
+def test_own_mesh_from_a_gmsh_script_serial_and_mpi(tmp_path):
+    """demos/own_mesh.py: a gmsh script of the user's (a dome bonded to a substrate) to a
+    checked mesh, a run and a figure of its fields; serial and mpirun -n 2 print the same."""
+    pytest.importorskip("gmsh")
+    serial = run([DEMOS / "own_mesh.py", tmp_path / "s"], tmp_path)
+    assert serial.startswith("ok ") and "final stretch at 15 h" in serial
+    assert "substrate" in serial and (tmp_path / "s" / "dome_J.png").stat().st_size > 10_000
+    lam = float(re.search(r"final stretch at 15 h ([\d.]+)", serial).group(1))
+    assert 2.7 < lam < 3.3     # J0 = 20 (stretch 2.71) swells towards the free root 3.19
+    parallel = run([DEMOS / "own_mesh.py", tmp_path / "p"], tmp_path, mpi=2)
+    assert parallel.splitlines()[:2] == serial.splitlines()[:2]

@@ -223,6 +223,33 @@ def test_sphere_meshes_reproduce_the_1d_sphere(case, shape, mesh, tol, stepping)
         assert np.max(np.abs(s - s1)) < 0.01 * np.max(np.abs(s1))
 
 
+@pytest.mark.slow
+@pytest.mark.skipif(UNDER_MPI, reason="serial runs")
+def test_the_bonded_disc_runs_and_is_described_as_itself(tmp_path):
+    """The committed disc bonded to a substrate (radius 2, thickness 0.5; meshes/generate.py
+    disc) at J0 = 20 to 15 h: it completes; its summary quotes no sphere's equilibrium (none
+    is homogeneous) and says why; every field is finite; the centre of the top face, far from
+    the rim, swells as the bonded layer of the 1-D slab of the same thickness: its stretch
+    through the thickness is within 1 % of the slab's exact root."""
+    import gelswell
+    p = preset("free").with_values({"material.J0": 20.0, "geometry.shape": "axisymmetric",
+                                    "geometry.mesh": "disc-axisymmetric"})
+    res = gelswell.simulate(p, solver="fem", hours=15, out_dir=tmp_path / "d")
+    res.save(tmp_path / "d")
+    s = res.summary()
+    eq = s["equilibrium_stretch"]
+    assert res.complete and (eq is None or not np.isfinite(eq))
+    assert any("substrate" in w and "no exact one" in w for w in res.warnings)
+    f = gelswell.read_fields(tmp_path / "d")
+    for name in f.names:
+        assert np.all(np.isfinite(f.data[name])), name
+    x, u = f.points, f.at("displacement")
+    top = int(np.argmin(np.hypot(x[:, 0], x[:, 1] - 0.5)))
+    slab = gelswell.equilibrium_state(preset("free").with_values(
+        {"material.J0": 20.0, "geometry.shape": "slab"})).stretch
+    assert (0.5 + u[top, 1]) / 0.5 == pytest.approx(slab, rel=1e-2)
+
+
 #: the fixed-stress block preconditioner (fem/blockpc.py) with its defaults
 BLOCK = {"pc_type": "python", "pc_python_type": "gelswell.fem.blockpc.FixedStress"}
 

@@ -319,6 +319,23 @@ def test_meshio_reads_every_field_of_fields_xdmf(extra, names, capsys, tmp_path)
             key = sorted(f["Function/J"], key=lambda s: float(s.replace("_", ".")))[-1]
             np.testing.assert_array_equal(np.ravel(data["J"]), np.ravel(f["Function/J"][key]))
     assert times == sorted(times) and times[-1] == pytest.approx(0.5)
+    # gelswell's own reader gives the same arrays, every field finite at every time
+    fields = gelswell.read_fields(out)
+    assert names <= set(fields.names) and np.allclose(fields.time_h, times, rtol=0, atol=0)
+    for name in names:
+        assert np.all(np.isfinite(fields.data[name]))
+    for name, values in data.items():
+        np.testing.assert_array_equal(fields.at(name), np.asarray(values))
+
+
+def test_read_fields_refuses_what_is_not_a_run(tmp_path):
+    with pytest.raises(OutputError, match="holds no fields.xdmf"):
+        gelswell.read_fields(tmp_path)
+    with pytest.raises(OutputError, match="takes the folder of a run"):
+        gelswell.read_fields(None)
+    (tmp_path / "fields.xdmf").write_text("<Xdmf><Domain></Xdmf>")
+    with pytest.raises(OutputError, match="cannot be read"):
+        gelswell.read_fields(tmp_path)
 
 
 # ---- other shapes described as the sphere ----

@@ -48,6 +48,8 @@ def read_fields(out_dir) -> Fields:
     if not path.is_file():
         raise OutputError(f"{str(out_dir)!r} holds no fields.xdmf: the run was made with "
                           "--no-fields, or this is not the folder of a run.")
+    import xml.etree.ElementTree as ET
+
     import meshio
     try:
         with redirect_stdout(io.StringIO()), meshio.xdmf.TimeSeriesReader(str(path)) as rd:
@@ -57,7 +59,7 @@ def read_fields(out_dir) -> Fields:
                 t, point_data, _ = rd.read_data(k)
                 times.append(float(t))
                 steps.append({n: np.asarray(v) for n, v in point_data.items()})
-    except (OSError, KeyError, ValueError, IndexError) as exc:
+    except (OSError, KeyError, ValueError, IndexError, AttributeError, ET.ParseError) as exc:
         raise OutputError(f"{path} cannot be read ({type(exc).__name__}: {exc}); a run "
                           "stopped while writing it leaves it incomplete.") from exc
     names = sorted(set().union(*steps)) if steps else []
