@@ -77,6 +77,33 @@ def test_a_stalled_run_gives_up_within_a_minute(monkeypatch, tmp_path):
     assert not res.complete and res.tau.size > 1
 
 
+def test_a_first_step_that_never_converges_stalls(monkeypatch):
+    """The cube octant at J0 = 15 spent 5 minutes doubling a first step that never converged
+    (time 0 counted as progress): a loop whose first step keeps failing now stalls after 60 s
+    of wall time and 20 attempts too (a stepper that asks for a longer first step for ever,
+    the merge limit lifted; the clock 10 s per reading)."""
+    from gelswell import stepping
+    from gelswell.errors import SolverFailure
+    monkeypatch.setattr(stepping, "clock", _FakeClock())
+    monkeypatch.setattr(stepping, "MAX_MERGES", 10**6)
+
+    class Never:
+        def solve_step(self, tau, step, theta, guess, first):
+            return stepping.MERGE
+
+    class Listener:
+        def output(self, tau):
+            pass
+
+        def give_up(self, tau, dt, reason):
+            return f"gave up at tau = {tau}: {reason}"
+
+    sched = stepping.Schedule(tau_end=1.0, outputs=np.array([0.5, 1.0]), theta=0.5,
+                              n_startup=2, max_cutbacks=8, first_step=1e-8, tol=1e-3)
+    with pytest.raises(SolverFailure, match="gave up at tau = 0.0: .* the run has stalled"):
+        stepping.march_adaptive(sched, Never(), Listener(), stepping.Counts())
+
+
 @pytest.mark.parametrize("solver", ["fd", "fem"])
 def test_a_run_that_progresses_does_not_stall(solver, monkeypatch):
     """The same clock (10 s per reading) on the paper's free gel: every step grows the time

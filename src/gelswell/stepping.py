@@ -398,7 +398,8 @@ class _Adaptive:
     def _stalled(self, step) -> None:
         """Give up when the run has stalled (:data:`STALL_S`)."""
         from gelswell.errors import SolverFailure
-        if self.tau >= self.mark_tau * (1 + STALL_PROGRESS) or self.next_stop != self.mark_stop:
+        if (self.tau > self.mark_tau and self.tau >= self.mark_tau * (1 + STALL_PROGRESS)) \
+                or self.next_stop != self.mark_stop:
             self._progress_mark()
             self.mark_stop = self.next_stop
             return
