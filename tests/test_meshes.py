@@ -250,6 +250,21 @@ def test_the_bonded_disc_runs_and_is_described_as_itself(tmp_path):
     assert (0.5 + u[top, 1]) / 0.5 == pytest.approx(slab, rel=1e-2)
 
 
+@pytest.mark.slow
+@pytest.mark.skipif(UNDER_MPI, reason="serial runs")
+def test_the_cube_octant_runs_from_the_j0_its_docs_give():
+    """docs/meshes.md: the committed cube octant runs from J0 = 25 to 15 h (a free gel: its
+    final state is the homogeneous root, whatever the shape), and keeps its water."""
+    import gelswell
+    p = preset("free").with_values({"material.J0": 25.0, "geometry.shape": "solid",
+                                    "geometry.mesh": "cube-octant-coarse"})
+    res = gelswell.simulate(p, solver="fem", hours=15)
+    root = gelswell.equilibrium_state(p).stretch
+    assert res.complete and res.equilibrium_stretch == pytest.approx(root, rel=1e-12)
+    assert 0 < root - res.final_stretch < 5e-3
+    assert np.max(np.abs(res.flux_integral - res.water_uptake)) < 1e-4 * res.water_uptake[-1]
+
+
 #: the fixed-stress block preconditioner (fem/blockpc.py) with its defaults
 BLOCK = {"pc_type": "python", "pc_python_type": "gelswell.fem.blockpc.FixedStress"}
 

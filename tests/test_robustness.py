@@ -63,14 +63,14 @@ class _FakeClock:
 def test_a_stalled_run_gives_up_within_a_minute(monkeypatch, tmp_path):
     """A mesh run (J0 = 10 on the 9k-dof axisymmetric sphere) crept on accepted steps of
     1e-15 h, alternately halved and doubled, for minutes: the crawl rule never fired. A run
-    now gives up once 60 s of wall time and 20 step attempts pass without its time growing by
-    1e-3 of itself: here with a clock that runs 10 s per reading, on the crawling J0 = 1.0001
-    (exit 3, the outputs kept)."""
+    now gives up once 60 s of wall time (or 5 times its slowest accepted step, if longer) and
+    3 step attempts pass without its time growing by 1e-3 of itself: here with a clock that
+    runs 10 s per reading, on the crawling J0 = 1.0001 (exit 3, the outputs kept)."""
     from gelswell import stepping
     from gelswell.errors import SolverFailure
     monkeypatch.setattr(stepping, "clock", _FakeClock())
     p = gelswell.preset("free").with_values({"material.J0": 1.0001})
-    with pytest.raises(SolverFailure, match="s of wall time and 2[0-9] step attempts: the "
+    with pytest.raises(SolverFailure, match="s of wall time and [0-9]+ step attempts: the "
                        "run has stalled"):
         gelswell.simulate(p, "fem", hours=1, out_dir=tmp_path / "o")
     res = gelswell.SwellingResult.load(tmp_path / "o")
@@ -80,7 +80,7 @@ def test_a_stalled_run_gives_up_within_a_minute(monkeypatch, tmp_path):
 def test_a_first_step_that_never_converges_stalls(monkeypatch):
     """The cube octant at J0 = 15 spent 5 minutes doubling a first step that never converged
     (time 0 counted as progress): a loop whose first step keeps failing now stalls after 60 s
-    of wall time and 20 attempts too (a stepper that asks for a longer first step for ever,
+    of wall time and 3 attempts too (a stepper that asks for a longer first step for ever,
     the merge limit lifted; the clock 10 s per reading)."""
     from gelswell import stepping
     from gelswell.errors import SolverFailure

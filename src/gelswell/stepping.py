@@ -94,12 +94,14 @@ STRETCH = 0.2
 #: accepted adaptive steps in a row that may each need a halving before the run gives up
 MAX_CRAWL = 100
 MAX_MERGES = 20
-#: a run stalls when, for STALL_S seconds of wall time and at least STALL_ATTEMPTS step
+#: a run stalls when, for STALL_S seconds of wall time (or STALL_STEPS times its slowest
+#: accepted step, if longer: a big mesh's steps take minutes) and at least STALL_ATTEMPTS step
 #: attempts, its time has not grown by STALL_PROGRESS of itself (nor reached an output time):
 #: it then gives up (steps that are accepted but far too small, or alternately halved and
-#: grown, escape the crawl rule)
+#: grown, escape the crawl rule; a first step that never converges too)
 STALL_S = 60.0
-STALL_ATTEMPTS = 20
+STALL_STEPS = 5.0
+STALL_ATTEMPTS = 3
 STALL_PROGRESS = 1e-3
 
 
@@ -374,6 +376,8 @@ class _Adaptive:
         self.crawl = 0              # accepted steps in a row that each needed a halving
         self._progress_mark()
         self.mark_stop = self.next_stop
+        self.slowest = 0.0          # the longest wall time of an accepted step's attempt
+        self.attempt_wall = self.mark_wall
 
     def position(self) -> dict:
         return {"tau": self.tau, "dt": self.dt, "steps_done": self.done,
@@ -391,21 +395,24 @@ class _Adaptive:
             return target - self.tau, True
         return step, False
 
-    def _progress_mark(self):
+    def _progress_mark(self, now=None):
         """Remember the time reached, the wall time and the attempts made so far."""
-        self.mark_tau, self.mark_wall, self.mark_attempts = self.tau, clock(), 0
+        self.mark_tau, self.mark_attempts = self.tau, 0
+        self.mark_wall = clock() if now is None else now
 
     def _stalled(self, step) -> None:
         """Give up when the run has stalled (:data:`STALL_S`)."""
         from gelswell.errors import SolverFailure
+        now = self.attempt_wall = clock()
         if (self.tau > self.mark_tau and self.tau >= self.mark_tau * (1 + STALL_PROGRESS)) \
                 or self.next_stop != self.mark_stop:
-            self._progress_mark()
+            self._progress_mark(now)
             self.mark_stop = self.next_stop
             return
         self.mark_attempts += 1
-        waited = clock() - self.mark_wall
-        if waited >= STALL_S and self.mark_attempts >= STALL_ATTEMPTS:
+        waited = now - self.mark_wall
+        if waited >= max(STALL_S, STALL_STEPS * self.slowest) \
+                and self.mark_attempts >= STALL_ATTEMPTS:
             raise SolverFailure(self.give_up(
                 self.tau, step, f"its time grew by less than {STALL_PROGRESS:g} of itself over "
                 f"{waited:.0f} s of wall time and {self.mark_attempts} step attempts: the run "
@@ -477,6 +484,7 @@ class _Adaptive:
 
     def _accept(self, step, th, landing, x_new, err, order):
         from gelswell.errors import SolverFailure
+        self.slowest = max(self.slowest, clock() - self.attempt_wall)
         self.crawl = self.crawl + 1 if self.halved else 0
         self.halved = False
         if self.crawl > MAX_CRAWL:
