@@ -252,6 +252,32 @@ def test_the_bonded_disc_runs_and_is_described_as_itself(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.skipif(UNDER_MPI, reason="serial runs")
+def test_written_J_at_the_centre_is_the_1d_spheres(tmp_path):
+    """The axisymmetric sphere's (9k dofs) written J at its centre vertex (on the axis, where
+    1 + u_r/r was 0/0) equals the 1-D sphere's centre value at the same output times to 1e-3,
+    before the swelling reaches the centre and after (5 h; the coarse mesh: 1.6e-3 as the
+    front passes)."""
+    import gelswell
+    from gelswell.api import end_tau
+    p = preset("free").with_values({"material.J0": 15.0})
+    pm = p.with_values({"geometry.shape": "axisymmetric",
+                        "geometry.mesh": "sphere-axisymmetric"})
+    gelswell.simulate(pm, solver="fem", hours=5, out_dir=tmp_path / "m")
+    f = gelswell.read_fields(tmp_path / "m")
+    _, spt = end_tau(p, hours=5)
+    ref = gelswell.simulate(p, solver="fem", hours=5, profile_tau=f.time_h * 3600 / spt)
+    x = f.points
+    centre = int(np.argmin(np.hypot(x[:, 0], x[:, 1])))
+    assert np.hypot(*x[centre, :2]) < 1e-12
+    J = f.data["J"].reshape(len(f.time_h), -1)[:, centre]
+    J1 = np.array([ref.profiles["J"][int(np.argmin(np.abs(ref.profile_time_s / 3600 - t)))][0]
+                   for t in f.time_h])
+    assert J[-1] > 1.5 * 15.0                  # the centre has swollen
+    np.testing.assert_allclose(J, J1, rtol=1e-3)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(UNDER_MPI, reason="serial runs")
 def test_the_cube_octant_runs_from_the_j0_its_docs_give():
     """docs/meshes.md: the committed cube octant runs from J0 = 25 to 15 h (a free gel: its
     final state is the homogeneous root, whatever the shape), and keeps its water."""

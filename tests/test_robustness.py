@@ -63,7 +63,7 @@ class _FakeClock:
 def test_a_stalled_run_gives_up_within_a_minute(monkeypatch, tmp_path):
     """A mesh run (J0 = 10 on the 9k-dof axisymmetric sphere) crept on accepted steps of
     1e-15 h, alternately halved and doubled, for minutes: the crawl rule never fired. A run
-    now gives up once 60 s of wall time (or 5 times its slowest accepted step, if longer) and
+    now gives up once 40 s of wall time (or 5 times its slowest accepted step, if longer) and
     3 step attempts pass without its time growing by 1e-3 of itself: here with a clock that
     runs 10 s per reading, on the crawling J0 = 1.0001 (exit 3, the outputs kept)."""
     from gelswell import stepping
@@ -74,12 +74,12 @@ def test_a_stalled_run_gives_up_within_a_minute(monkeypatch, tmp_path):
                        "run has stalled"):
         gelswell.simulate(p, "fem", hours=1, out_dir=tmp_path / "o")
     res = gelswell.SwellingResult.load(tmp_path / "o")
-    assert not res.complete and res.tau.size > 1
+    assert not res.complete and res.tau[0] == 0.0
 
 
 def test_a_first_step_that_never_converges_stalls(monkeypatch):
     """The cube octant at J0 = 15 spent 5 minutes doubling a first step that never converged
-    (time 0 counted as progress): a loop whose first step keeps failing now stalls after 60 s
+    (time 0 counted as progress): a loop whose first step keeps failing now stalls after 40 s
     of wall time and 3 attempts too (a stepper that asks for a longer first step for ever,
     the merge limit lifted; the clock 10 s per reading)."""
     from gelswell import stepping
@@ -324,6 +324,10 @@ def test_a_burst_of_signals_stops_the_run_once(tmp_path, solver, sig, status):
       "--set", "geometry.mesh=sphere-axisymmetric-coarse", "--set", "numerics.stepping=geometric",
       "--set", "numerics.n_steps=20"],
      {"J", "displacement", "mu_normalised", "pore_pressure_Pa", "surface_normal_stress_Pa"}),
+    (["--set", "material.J0=15", "--set", "geometry.shape=solid",
+      "--set", "geometry.mesh=sphere-octant-coarse", "--set", "numerics.stepping=geometric",
+      "--set", "numerics.n_steps=20"],
+     {"J", "displacement", "mu_normalised", "pore_pressure_Pa", "surface_normal_stress_Pa"}),
 ])
 def test_meshio_reads_every_field_of_fields_xdmf(extra, names, capsys, tmp_path):
     """meshio's TimeSeriesReader returned one field of five for a mesh run (DOLFINx writes a
@@ -336,7 +340,7 @@ def test_meshio_reads_every_field_of_fields_xdmf(extra, names, capsys, tmp_path)
     assert rc == 0
     with meshio.xdmf.TimeSeriesReader(str(out / "fields.xdmf")) as reader:
         points, cells = reader.read_points_cells()
-        assert reader.num_steps >= 12 and cells[0].type in ("line", "triangle")
+        assert reader.num_steps >= 12 and cells[0].type in ("line", "triangle", "tetra")
         times = []
         for k in range(reader.num_steps):
             t, data, _ = reader.read_data(k)

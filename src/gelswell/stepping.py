@@ -94,12 +94,13 @@ STRETCH = 0.2
 #: accepted adaptive steps in a row that may each need a halving before the run gives up
 MAX_CRAWL = 100
 MAX_MERGES = 20
-#: a run stalls when, for STALL_S seconds of wall time (or STALL_STEPS times its slowest
+#: a run stalls when, for STALL_S seconds of wall time (so that it gives up within a minute
+#: after its last progress, its attempts taking seconds; or STALL_STEPS times its slowest
 #: accepted step, if longer: a big mesh's steps take minutes) and at least STALL_ATTEMPTS step
 #: attempts, its time has not grown by STALL_PROGRESS of itself (nor reached an output time):
 #: it then gives up (steps that are accepted but far too small, or alternately halved and
 #: grown, escape the crawl rule; a first step that never converges too)
-STALL_S = 60.0
+STALL_S = 40.0
 STALL_STEPS = 5.0
 STALL_ATTEMPTS = 3
 STALL_PROGRESS = 1e-3
