@@ -140,7 +140,7 @@ def _frame_and_field(shape, number, k_axial, U, V, W):
             for z in (2 * math.pi / k if k else 0.0) * np.arange(nz) / nz:
                 pts.append((lambda R, th=th, z=z: np.array([R * math.cos(th), R * math.sin(th), z]),
                             lambda X: _cylinder_frame(X), 2 * math.pi / nt / nz))
-        return field, pts, math.pi * (0.5 if k else 1.0)
+        return field, pts, math.pi * (2.0 if n == 0 else 1.0) * (0.5 if k else 1.0)
     # slab: coordinates (Z, X, Y) are the principal frame
     k = float(number)
 
@@ -176,6 +176,7 @@ def _surface_energy(F, c):
 
 
 CASES = [("sphere", 3, 0.0), ("sphere", 8, 0.0), ("cylinder", 3, 0.0), ("cylinder", 4, 2.5),
+         ("cylinder", 0, 2.0),
          ("slab", 2.0, 0.0)]
 
 
@@ -424,3 +425,26 @@ def test_mode_checks():
     with pytest.raises(ParameterError):
         ls.check_mode("slab", -1.0)
     ls.check_mode("cylinder", 0, axial_k=2.0)
+
+
+@pytest.mark.parametrize("shape,extra,axial_k", [
+    ("sphere", {}, 0.0), ("cylinder", {}, 0.0), ("cylinder", {}, 1.5), ("slab", {}, 0.0),
+    ("hollow-sphere", {"geometry.inner_radius": 0.5}, 0.0),
+    ("hollow-cylinder", {"geometry.inner_radius": 0.5}, 0.0)])
+def test_every_shape_goes_through_the_analysis(shape, extra, axial_k):
+    """Every 1-D shape (an FD run in the 2.24 MPa membrane, the slab free): margins at every
+    stored time and mode, finite; the stress-free start stable in both limits (every margin
+    positive); the surface ratio the run's own at the stored times."""
+    preset_name = "free" if shape == "slab" else "membrane-2.24MPa"
+    p = gelswell.preset(preset_name).with_values({"geometry.shape": shape,
+                                                  "numerics.n_profiles": 5,
+                                                  "numerics.fd_points": 60, **extra})
+    res = gelswell.simulate(p, "fd", hours=2)
+    modes = [2.0, 7.0, 40.0] if shape != "slab" else [0.5, 5.0, 50.0]
+    a = st.analyse(res, modes, axial_k=axial_k, elements=12)
+    for lim in ls.LIMITS:
+        m = a.margin[lim]
+        assert m.shape == (len(res.profile_time_s), 3) and np.all(np.isfinite(m))
+        assert np.all(m[0] > 0)
+    r = np.interp(a.time_h, res.time_h, res.series["surface_stretch_ratio"])
+    np.testing.assert_allclose(a.surface_ratio, r, rtol=1e-6)
