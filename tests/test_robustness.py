@@ -71,8 +71,10 @@ def test_a_stalled_run_gives_up_within_a_minute(monkeypatch, tmp_path):
     monkeypatch.setattr(stepping, "clock", _FakeClock())
     p = gelswell.preset("free").with_values({"material.J0": 1.0001})
     with pytest.raises(SolverFailure, match="s of wall time and [0-9]+ step attempts: the "
-                       "run has stalled"):
+                       "run has stalled") as exc:
         gelswell.simulate(p, "fem", hours=1, out_dir=tmp_path / "o")
+    assert str(exc.value).startswith("the run stopped at tau = ")
+    assert "step halvings" not in str(exc.value)      # not a Newton failure
     res = gelswell.SwellingResult.load(tmp_path / "o")
     assert not res.complete and res.tau[0] == 0.0
 

@@ -104,6 +104,8 @@ STALL_S = 40.0
 STALL_STEPS = 5.0
 STALL_ATTEMPTS = 3
 STALL_PROGRESS = 1e-3
+#: the words that end a stall's reason (the solvers' give-up sentences tell it apart)
+STALLED = "the run has stalled"
 
 
 class StepRejected(Exception):
@@ -416,8 +418,8 @@ class _Adaptive:
                 and self.mark_attempts >= STALL_ATTEMPTS:
             raise SolverFailure(self.give_up(
                 self.tau, step, f"its time grew by less than {STALL_PROGRESS:g} of itself over "
-                f"{waited:.0f} s of wall time and {self.mark_attempts} step attempts: the run "
-                "has stalled"))
+                f"{waited:.0f} s of wall time and {self.mark_attempts} step attempts: "
+                + STALLED))
 
     def attempt(self):
         """Try one step; True/False (accepted, landing on an output time or not), None if

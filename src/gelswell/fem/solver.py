@@ -35,6 +35,7 @@ from gelswell.model import equilibrium
 from gelswell.model.parameters import Parameters, from_dict
 from gelswell.stepping import (
     MERGE,
+    STALLED,
     Schedule,
     StepRejected,
     profile_times,
@@ -264,10 +265,11 @@ class FemStepper:
         return self.mu0 * max(0.0, 1.0 - tau / ramp) if ramp > 0 else 0.0
 
     def give_up(self, tau, dt, reason, where) -> str:
-        return (f"SNES did not converge at tau = {tau:.6g} "
-                f"(t = {tau * self.seconds_per_tau / 3600:.6g} h) after "
-                f"{self.num.max_cutbacks} step halvings (last step {dt:.3g}, reason "
-                f"{reason}); the result up to that time is kept{where}. Try "
+        at = f"tau = {tau:.6g} (t = {tau * self.seconds_per_tau / 3600:.6g} h)"
+        what = (f"the run stopped at {at}: {reason} (last step {dt:.3g})" if STALLED in reason
+                else f"SNES did not converge at {at} after {self.num.max_cutbacks} step "
+                f"halvings (last step {dt:.3g}, reason {reason})")
+        return (f"{what}; the result up to that time is kept{where}. Try "
                 # (a first step raised to the surface cell's, _first_step, does not shrink)
                 + ("a smaller numerics.first_step, "
                    if self.first_step == self.num.first_step else "")

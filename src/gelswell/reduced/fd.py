@@ -89,7 +89,7 @@ from gelswell.model import equilibrium
 from gelswell.model.parameters import STEPPINGS, Parameters, from_dict
 from gelswell.reduced.fd_shapes import RADIAL_BANDS, fv_shape, radial_faces
 from gelswell.results import PROFILE_FIELDS, SwellingResult
-from gelswell.stepping import Schedule, StepRejected, profile_times, time_grid_c
+from gelswell.stepping import STALLED, Schedule, StepRejected, profile_times, time_grid_c
 from gelswell.stepping import growth_rate as _growth_rate
 
 #: Bandwidths of the sphere's and the cylinder's Jacobian (lower, upper); the slab's are
@@ -464,10 +464,11 @@ class FdStepper:
 
     def give_up(self, tau, dt, reason, where):
         hours = tau * self.seconds_per_tau / 3600
-        return (f"the fd solver stopped at tau = {tau:.6g} "
-                f"(t = {hours:.6g} h): Newton did not "
-                f"converge after {self.num.max_cutbacks} step halvings (last step "
-                f"{dt:.3g}: {reason}); the result up to that time is kept{where}. Try a "
+        why = (f"{reason} (last step {dt:.3g})" if STALLED in reason else
+               f"Newton did not converge after {self.num.max_cutbacks} step halvings (last "
+               f"step {dt:.3g}: {reason})")
+        return (f"the fd solver stopped at tau = {tau:.6g} (t = {hours:.6g} h): {why}; the "
+                f"result up to that time is kept{where}. Try a "
                 "smaller numerics.first_step, "
                 + ("a smaller numerics.time_tol" if self.opts["stepping"] == "adaptive"
                    else "more numerics.n_steps") + " or more n_points.")
