@@ -46,6 +46,10 @@ def _modes(text):
     return vals
 
 
+def _length(m: float) -> str:
+    return f"{m * 1e6:.3g} um" if m < 1e-4 else f"{m * 1e3:.3g} mm"
+
+
 def cmd_stability(args) -> int:
     from gelswell.results import SwellingResult
     run = Path(args.run)
@@ -62,17 +66,20 @@ def cmd_stability(args) -> int:
         paths += an.figure(out)
     for lim in limits:
         on = an.onset(lim)
-        wins = ", ".join(f"{a:.3g}-" + ("end" if b is None else f"{b:.3g}") for a, b in
-                         on["windows_h"])
         if on["onset_h"] is None:
             print(f"{lim}: stable at every stored time (least margin {on['least_margin']:.3g} "
                   f"at {on['least_margin_h']:.3g} h)")
-        else:
-            edge = " (the shortest mode computed: the surface's own)" \
-                if on.get("mode_is_largest") else ""
-            print(f"{lim}: unstable over {wins} h; onset {on['onset_h']:.3g} h, critical "
-                  f"{an.mode_name} = {on['mode']:g}{edge}, wavelength "
-                  f"{on['wavelength_dry_m'] * 1e3:.3g} mm dry, "
-                  f"{on['wavelength_current_m'] * 1e3:.3g} mm swollen")
+            continue
+        start = on.get("from_start")
+        wins = ", ".join(("0+" if start and k == 0 else f"{a:.3g}") + "-"
+                         + ("end" if b is None else f"{b:.3g}")
+                         for k, (a, b) in enumerate(on["windows_h"]))
+        when = "from the start (unstable at the first stored time)" if start else \
+            f"{on['onset_h']:.3g} h"
+        edge = " (the shortest mode computed: the surface's own)" \
+            if on.get("mode_is_largest") else ""
+        print(f"{lim}: unstable over {wins} h; onset {when}, critical {an.mode_name} = "
+              f"{on['mode']:g}{edge}, wavelength {_length(on['wavelength_dry_m'])} dry, "
+              f"{_length(on['wavelength_current_m'])} swollen")
     print("outputs: " + ", ".join(p.name for p in paths) + f" in {out}/")
     return 0

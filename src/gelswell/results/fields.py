@@ -47,7 +47,9 @@ def read_fields(out_dir) -> Fields:
     path = Path(out_dir) / "fields.xdmf"
     if not path.is_file():
         raise OutputError(f"{str(out_dir)!r} holds no fields.xdmf: the run was made with "
-                          "--no-fields, or this is not the folder of a run.")
+                          "--no-fields, or written by SwellingResult.save (a run writes its "
+                          "fields into the out_dir it is given), or this is not a run's "
+                          "folder.")
     import xml.etree.ElementTree as ET
 
     import meshio

@@ -132,9 +132,12 @@ class StabilityAnalysis:
                 if np.min(m) < 0 < np.max(m):
                     ax.contour(t, self.modes, m, levels=[0.0], colors="k", linewidths=0.8)
             on = self.onset(lim)
-            if on["onset_h"] is not None and on["onset_h"] > 0:
-                ax.plot([on["onset_h"]], [on["mode"]], "k*", ms=9,
-                        label=f"onset {on['onset_h']:.3g} h, {self.mode_name} = "
+            if on["onset_h"] is not None and t.size:
+                start = on.get("from_start")
+                when = t[0] if start else on["onset_h"]
+                ax.plot([when], [on["mode"]], "k*", ms=9,
+                        label=("unstable from the start" if start else
+                               f"onset {on['onset_h']:.3g} h") + f", {self.mode_name} = "
                         f"{on['mode']:g}")
                 ax.legend(loc="lower left")
             ax.set_xscale("log")
