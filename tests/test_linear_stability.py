@@ -408,8 +408,11 @@ def test_cli_writes_the_analysis(tmp_path, capsys, ramp_run):
 @pytest.mark.parametrize("argv,words", [
     (["--modes", "1"], "l = 2, 3"),
     (["--modes", "x"], "modes"),
+    (["--modes", "2,nan"], "modes"),
+    (["--modes", "1e9"], "out of range"),
     (["--elements", "3"], "elements"),
     (["--axial-k", "1"], "cylinder"),
+    (["--out", "/proc/no/such"], "cannot be made"),
 ])
 def test_cli_refuses_bad_input(tmp_path, capsys, ramp_run, argv, words):
     run = tmp_path / "r"
@@ -448,3 +451,23 @@ def test_every_shape_goes_through_the_analysis(shape, extra, axial_k):
         assert np.all(m[0] > 0)
     r = np.interp(a.time_h, res.time_h, res.series["surface_stretch_ratio"])
     np.testing.assert_allclose(a.surface_ratio, r, rtol=1e-6)
+
+
+def test_cli_refuses_what_it_cannot_analyse(tmp_path, capsys, ramp_run):
+    """Not a run, a mesh run, a run without profiles: one sentence, exit 2, before any
+    computation."""
+    import json
+    rc, _, err = run_cli(["stability", str(tmp_path)], capsys)
+    assert rc == 2 and "is not the folder of a run" in one_sentence(err)
+    run = tmp_path / "r"
+    ramp_run.save(run)
+    s = json.loads((run / "summary.json").read_text())
+    s["parameters"]["geometry.shape"] = "axisymmetric"
+    (run / "summary.json").write_text(json.dumps(s))
+    rc, _, err = run_cli(["stability", str(run)], capsys)
+    assert rc == 2 and "'axisymmetric'" in one_sentence(err)
+    s["parameters"]["geometry.shape"] = "sphere"
+    (run / "summary.json").write_text(json.dumps(s))
+    (run / "profiles.npz").unlink()
+    rc, _, err = run_cli(["stability", str(run)], capsys)
+    assert rc == 2 and "has no profiles.npz" in one_sentence(err)

@@ -52,10 +52,24 @@ def _length(m: float) -> str:
 
 def cmd_stability(args) -> int:
     from gelswell.results import SwellingResult
+    import json
     run = Path(args.run)
-    if not (run / "summary.json").is_file() or not (run / "profiles.npz").is_file():
-        raise ParameterError(f"{str(run)!r} is not the folder of a run (no summary.json and "
-                             "profiles.npz): give the --out of gelswell run.")
+    if not (run / "summary.json").is_file():
+        raise ParameterError(f"{str(run)!r} is not the folder of a run (no summary.json): "
+                             "give the --out of gelswell run.")
+    try:
+        shape = json.loads((run / "summary.json").read_text())["parameters"]["geometry.shape"]
+    except (ValueError, KeyError, TypeError, OSError):
+        raise ParameterError(f"{str(run / 'summary.json')!r} is not a run's summary (no "
+                             "parameters.geometry.shape in it).") from None
+    if shape not in ls.MODE_NAMES:
+        raise ParameterError(f"gelswell stability analyses a 1-D run (sphere, cylinder, slab "
+                             f"and their hollow forms); the run in {str(run)!r} is "
+                             f"{shape!r}: a mesh run watches its own surface instead "
+                             "(docs/stability.md).")
+    if not (run / "profiles.npz").is_file():
+        raise ParameterError(f"{str(run)!r} has no profiles.npz: the analysis needs the run's "
+                             "stored profiles.")
     limits = ls.LIMITS if args.limit == "both" else (args.limit,)
     res = SwellingResult.load(run)
     an = st.analyse(res, _modes(args.modes), limits=limits, elements=args.elements,

@@ -226,9 +226,18 @@ def mode(shape: str, number: float, *, axial_k: float = 0.0) -> Mode:
                          f"slab and their hollow forms), not {shape!r}.")
 
 
+#: the largest mode number (l, n, k H) the analysis takes: its grid's outer element is a
+#: twentieth of 1/k, and 1e5 is far beyond what any run resolves
+LARGEST_MODE = 1e5
+
+
 def check_mode(shape: str, number: float, axial_k: float = 0.0) -> None:
     """Refuse a mode the analysis does not describe, in one sentence."""
     base = shape.replace("hollow-", "")
+    if not (math.isfinite(number) and abs(number) <= LARGEST_MODE
+            and math.isfinite(axial_k) and axial_k <= LARGEST_MODE):
+        raise ParameterError(f"the mode {number!r} (axial k {axial_k!r}) is out of range: "
+                             f"mode numbers and wavenumbers up to {LARGEST_MODE:g}.")
     if base == "sphere" and not (float(number).is_integer() and number >= 2):
         raise ParameterError(f"the sphere's modes are the degrees l = 2, 3, ... (l = 0 is the "
                              f"symmetric swelling itself, l = 1 a translation), not {number!r}.")
