@@ -51,8 +51,9 @@ def _length(m: float) -> str:
 
 
 def cmd_stability(args) -> int:
-    from gelswell.results import SwellingResult
     import json
+
+    from gelswell.results import SwellingResult
     run = Path(args.run)
     if not (run / "summary.json").is_file():
         raise ParameterError(f"{str(run)!r} is not the folder of a run (no summary.json): "

@@ -98,9 +98,9 @@ class StabilityAnalysis:
         import json
         from pathlib import Path
 
+        from gelswell.errors import OutputError
         from gelswell.results.io import jsonable
         from gelswell.results.outdir import write_atomic
-        from gelswell.errors import OutputError
         out = Path(out)
         try:
             out.mkdir(parents=True, exist_ok=True)
