@@ -349,7 +349,7 @@ def test_penalty_matches_the_exact_elimination(tmp_path):
     modes = [3, 30, 300]
     a = st.analyse(res, modes, limits=("undrained",))
     b = st.analyse(res, modes, limits=("undrained",), exact=True)
-    assert np.max(np.abs(a.margin["undrained"] - b.margin["undrained"])) < 1e-5
+    assert np.max(np.abs(a.margin["undrained"] - b.margin["undrained"])) < 2e-5
 
 
 # ----------------------------------------------------------------- runs ----

@@ -63,9 +63,9 @@ class _FakeClock:
 def test_a_stalled_run_gives_up_within_a_minute(monkeypatch, tmp_path):
     """A mesh run (J0 = 10 on the 9k-dof axisymmetric sphere) crept on accepted steps of
     1e-15 h, alternately halved and doubled, for minutes: the crawl rule never fired. A run
-    now gives up once 40 s of wall time (or 5 times its slowest accepted step, if longer) and
-    3 step attempts pass without its time growing by 1e-3 of itself: here with a clock that
-    runs 10 s per reading, on the crawling J0 = 1.0001 (exit 3, the outputs kept)."""
+    now gives up once 40 s of wall time (or 3 times its slowest step attempt, if longer) and
+    4 completed step attempts pass without its time growing by 1e-3 of itself: here with a
+    clock that runs 10 s per reading, on the crawling J0 = 1.0001 (exit 3, outputs kept)."""
     from gelswell import stepping
     from gelswell.errors import SolverFailure
     monkeypatch.setattr(stepping, "clock", _FakeClock())
@@ -82,7 +82,7 @@ def test_a_stalled_run_gives_up_within_a_minute(monkeypatch, tmp_path):
 def test_a_first_step_that_never_converges_stalls(monkeypatch):
     """The cube octant at J0 = 15 spent 5 minutes doubling a first step that never converged
     (time 0 counted as progress): a loop whose first step keeps failing now stalls after 40 s
-    of wall time and 3 attempts too (a stepper that asks for a longer first step for ever,
+    of wall time and 4 attempts too (a stepper that asks for a longer first step for ever,
     the merge limit lifted; the clock 10 s per reading)."""
     from gelswell import stepping
     from gelswell.errors import SolverFailure
@@ -358,7 +358,9 @@ def test_meshio_reads_every_field_of_fields_xdmf(extra, names, capsys, tmp_path)
     for name in names:
         assert np.all(np.isfinite(fields.data[name]))
     for name, values in data.items():
-        np.testing.assert_array_equal(fields.at(name), np.asarray(values))
+        v = np.asarray(values)
+        np.testing.assert_array_equal(fields.at(name), v[:, 0] if v.ndim == 2 and
+                                      v.shape[1] == 1 else v)
 
 
 def test_read_fields_refuses_what_is_not_a_run(tmp_path):

@@ -90,19 +90,20 @@ SAFETY, GROW_MAX, SHRINK_MIN = 0.9, 2.0, 0.2
 MAX_STEP_RATIO = 0.5
 #: an output time this close beyond a proposed step (as a fraction of it) is taken in one step
 STRETCH = 0.2
-#: Newton failures that a first step may answer by doubling itself (the FEM's MERGE)
 #: accepted adaptive steps in a row that may each need a halving before the run gives up
 MAX_CRAWL = 100
+#: Newton failures that a first step may answer by doubling itself (the FEM's MERGE)
 MAX_MERGES = 20
 #: a run stalls when, for STALL_S seconds of wall time (so that it gives up within a minute
 #: after its last progress, its attempts taking seconds; or STALL_STEPS times its slowest
-#: accepted step, if longer: a big mesh's steps take minutes) and at least STALL_ATTEMPTS step
-#: attempts, its time has not grown by STALL_PROGRESS of itself (nor reached an output time):
-#: it then gives up (steps that are accepted but far too small, or alternately halved and
-#: grown, escape the crawl rule; a first step that never converges too)
+#: step attempt, failed or not, if longer: a big mesh's attempts take minutes) and at least
+#: STALL_ATTEMPTS completed step attempts, its time has not grown by STALL_PROGRESS of itself
+#: (nor reached an output time): it then gives up (steps that are accepted but far too
+#: small, or alternately halved and grown, escape the crawl rule; a first step that never
+#: converges too)
 STALL_S = 40.0
-STALL_STEPS = 5.0
-STALL_ATTEMPTS = 3
+STALL_STEPS = 3.0
+STALL_ATTEMPTS = 4
 STALL_PROGRESS = 1e-3
 #: the words that end a stall's reason (the solvers' give-up sentences tell it apart)
 STALLED = "the run has stalled"
@@ -379,8 +380,8 @@ class _Adaptive:
         self.crawl = 0              # accepted steps in a row that each needed a halving
         self._progress_mark()
         self.mark_stop = self.next_stop
-        self.slowest = 0.0          # the longest wall time of an accepted step's attempt
-        self.attempt_wall = self.mark_wall
+        self.slowest = 0.0          # the longest wall time of a step attempt
+        self.attempt_wall, self.attempted = self.mark_wall, False
 
     def position(self) -> dict:
         return {"tau": self.tau, "dt": self.dt, "steps_done": self.done,
@@ -404,15 +405,19 @@ class _Adaptive:
         self.mark_wall = clock() if now is None else now
 
     def _stalled(self, step) -> None:
-        """Give up when the run has stalled (:data:`STALL_S`)."""
+        """Give up when the run has stalled (:data:`STALL_S`); called as each attempt
+        starts."""
         from gelswell.errors import SolverFailure
-        now = self.attempt_wall = clock()
+        now = clock()
+        if self.attempted:      # the attempt before this one has ended: how long it took
+            self.slowest = max(self.slowest, now - self.attempt_wall)
+            self.mark_attempts += 1             # attempts completed since the mark
+        self.attempt_wall, self.attempted = now, True
         if (self.tau > self.mark_tau and self.tau >= self.mark_tau * (1 + STALL_PROGRESS)) \
                 or self.next_stop != self.mark_stop:
             self._progress_mark(now)
             self.mark_stop = self.next_stop
             return
-        self.mark_attempts += 1
         waited = now - self.mark_wall
         if waited >= max(STALL_S, STALL_STEPS * self.slowest) \
                 and self.mark_attempts >= STALL_ATTEMPTS:
@@ -487,7 +492,6 @@ class _Adaptive:
 
     def _accept(self, step, th, landing, x_new, err, order):
         from gelswell.errors import SolverFailure
-        self.slowest = max(self.slowest, clock() - self.attempt_wall)
         self.crawl = self.crawl + 1 if self.halved else 0
         self.halved = False
         if self.crawl > MAX_CRAWL:

@@ -26,10 +26,11 @@ perturbation:
 
 The angular (and axial) integrals are done in closed form, which leaves a 1-D quadratic form
 in the radial functions; it is discretised with quadratic elements on a grid graded towards
-the bath face (the undrained constraint by a linear multiplier, Taylor-Hood, eliminated
-through its null space).  The **margin** of a mode is the smallest eigenvalue of the
-generalised problem ``K x = m M x`` with ``M = n int |grad du|^2`` (``n`` = N Omega, the dry
-shear modulus): dimensionless, about 1 for an unstressed gel, negative when the mode grows.
+the bath face (the undrained constraint on linear multipliers, Taylor-Hood, imposed by a
+penalty; ``exact=True`` of the analysis eliminates it through its null space).  The
+**margin** of a mode is the smallest eigenvalue of the generalised problem
+``K x = m M x`` with ``M = n int |grad du|^2`` (``n`` = N Omega, the dry shear modulus):
+dimensionless, about 1 for an unstressed gel, negative when the mode grows.
 
 This discretisation is independent of the solvers' (the FEM's UFL residual and the FD
 scheme): it shares only the laws (:mod:`gelswell.model.laws`), whose second derivatives it
@@ -54,10 +55,10 @@ MODE_NAMES = {"sphere": "l", "hollow-sphere": "l", "cylinder": "n", "hollow-cyli
 
 _H = 1e-30      # complex step
 #: the undrained constraint's penalty, relative to the largest entry of the tangent over
-#: the shear modulus n, or to PENALTY_FLOOR if that is larger: its margins are within 1e-5 of
-#: the exact elimination (tests/test_linear_stability.py); larger penalties lose digits to
-#: rounding, smaller ones leave the constraint loose
-PENALTY = 1e3
+#: the shear modulus n, or to PENALTY_FLOOR if that is larger (tests/test_linear_stability.py
+#: measures it against the exact elimination); larger penalties lose digits to rounding (a
+#: near-dry core's tangent is 1e5 n), smaller ones leave the constraint loose
+PENALTY = 100.0
 PENALTY_FLOOR = 1e4
 
 
@@ -104,6 +105,12 @@ def tangent(lam, c: cl.Coefficients, *, mu=None, sigma=None) -> Tangent:
     vol_I = _cs(lambda x: net.volumetric(x, J, c), I1) + 0 * J
     vol_J = _cs(lambda x: net.volumetric(I1, x, c), J) + 0 * J
     s = vol + cl.mu_mix(J, c) - mu if sigma is None else sigma - G * l1**2 / J
+    scale = np.max(np.abs(G_J)) + 2 * np.max(np.abs(vol_I)) + 1e-300
+    if np.max(np.abs(G_J - 2 * vol_I)) > 1e-6 * scale + 1e-12 * np.max(np.abs(G)):
+        raise ParameterError(
+            f"the network law {getattr(net, 'name', net)!r} is not the derivative of one "
+            "energy (d shear/dJ differs from 2 d volumetric/dI1), so its tangent is not "
+            "symmetric: the stability analysis needs shear = 2 dW/dI1, volumetric = dW/dJ.")
     s_J = vol_J + cl.dmu_mix_dJ(J, c)
     d = np.empty((3, 3) + J.shape)
     for a in range(3):
@@ -166,6 +173,7 @@ class Mode:
     gram: dict
     constrained: str
     held: tuple = ()
+    axial_k: float = 0.0
 
     def gram_of(self, f, g) -> float:
         return self.gram.get((f, g), self.gram.get((g, f), 0.0))
@@ -215,7 +223,7 @@ def mode(shape: str, number: float, *, axial_k: float = 0.0) -> Mode:
             ch = [(a, b, g, {t: v for t, v in terms.items() if t[0] != "V"})
                   for a, b, g, terms in ch]
         held = ("U", "V") if n else ("U",)
-        return Mode(shape, n, fields, ch, gram, "d", held if solid else ())
+        return Mode(shape, n, fields, ch, gram, "d", held if solid else (), axial_k=k)
     if base == "slab":
         k = float(number)
         ch = [(0, 0, "d", {("U", 1): 1.0}), (1, 1, "d", {("V", 0): k}),
@@ -339,7 +347,7 @@ class Discretisation:
     def prepare(self, m: Mode):
         """What a mode needs at every time: its channel matrices, the global indices, the
         free unknowns, the angular Gram of every channel pair and the mass matrix."""
-        key = (m.shape, m.number, getattr(m, "axial_k", 0.0))
+        key = (m.shape, m.number, m.axial_k)
         if key in self._modes:
             return self._modes[key]
         B, Bf = self._channel_matrix(m)
@@ -499,10 +507,15 @@ def default_modes(shape: str, count: int = 30, largest: float = 2000.0) -> np.nd
         samples += 1
 
 
-def wavenumber(shape: str, number: float) -> float:
-    """The mode's wavenumber along the dry bath face (units 1/a): sqrt(l (l + 1)) on the
-    unit sphere (Jeans), n on the unit circle, k H on the slab."""
+def wavenumber(shape: str, number: float, axial_k: float = 0.0, stretches=(1.0, 1.0)) -> float:
+    """The mode's wavenumber along the bath face (units 1/a): sqrt(l (l + 1)) on the unit
+    sphere (Jeans), sqrt(n^2 + k^2) on the unit cylinder, k H on the slab; dry, or, with the
+    face's two in-plane ``stretches`` (the hoop or lateral one first, then the axial or
+    second), swollen."""
     base = shape.replace("hollow-", "")
+    s1, s2 = stretches
     if base == "sphere":
-        return math.sqrt(number * (number + 1))
-    return float(number)
+        return math.sqrt(number * (number + 1)) / s1
+    if base == "cylinder":
+        return math.hypot(number / s1, axial_k / s2)
+    return float(number) / s1

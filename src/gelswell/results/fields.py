@@ -16,10 +16,10 @@ from gelswell.errors import OutputError
 class Fields:
     """The mesh and the fields of a run's ``fields.xdmf``.
 
-    ``points`` (n, 3) are the reference (dry) coordinates in units of ``geometry.a`` (1-D:
-    the dry coordinate in the first column), ``cells`` meshio's cell blocks, ``time_h`` the
-    output times (hours), and ``data[name]`` the values of each field at every output time,
-    shaped (times, points) or (times, points, components) (docs/output.md lists the names)."""
+    ``points`` (n, gdim) are the reference (dry) coordinates in units of ``geometry.a`` (1-D:
+    the dry coordinate), ``cells`` meshio's cell blocks, ``time_h`` the output times (hours),
+    and ``data[name]`` the values of each field at every output time, shaped (times, points)
+    for a scalar and (times, points, components) for a vector (the README lists the names)."""
 
     points: np.ndarray
     cells: list
@@ -65,6 +65,22 @@ def read_fields(out_dir) -> Fields:
         raise OutputError(f"{path} cannot be read ({type(exc).__name__}: {exc}); a run "
                           "stopped while writing it leaves it incomplete.") from exc
     names = sorted(set().union(*steps)) if steps else []
-    data = {n: np.stack([s[n] for s in steps]) for n in names if all(n in s for s in steps)}
+    data = {}
+    for n in names:
+        if all(n in s for s in steps):
+            a = np.stack([s[n] for s in steps])
+            data[n] = a[..., 0] if a.ndim == 3 and a.shape[-1] == 1 else a
+    if _collections(path) > 1:
+        raise OutputError(f"{path} holds one time series per field (the layout of a run that "
+                          "stopped before its end rewrote it): a reader would see one field "
+                          "only; ParaView opens it.")
     return Fields(points=np.asarray(points), cells=list(cells), time_h=np.asarray(times),
                   data=data)
+
+
+def _collections(path: Path) -> int:
+    """The number of temporal collections in the XDMF file (a run's own layout: 1)."""
+    import xml.etree.ElementTree as ET
+    domain = ET.parse(path).getroot().find("Domain")
+    return 0 if domain is None else sum(1 for g in domain
+                                        if g.get("CollectionType") == "Temporal")

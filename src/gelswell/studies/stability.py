@@ -44,7 +44,7 @@ class StabilityAnalysis:
     modes: np.ndarray
     margin: dict
     surface_ratio: np.ndarray
-    in_plane: np.ndarray        # the bath face's smaller in-plane stretch at each time
+    in_plane: np.ndarray        # the bath face's two in-plane stretches at each time (n, 2)
     a_m: float                  # the dry radius or thickness, m
     elements: int
     axial_k: float = 0.0
@@ -73,11 +73,13 @@ class StabilityAnalysis:
         # unstable already at the first stored time after t = 0: from the start (the window's
         # interpolated start says only that it lies before that time)
         out["from_start"] = bool(positive.size and self.time_h[i] <= positive[0])
-        k = wavenumber(self.shape, self.modes[j])
+        k = wavenumber(self.shape, self.modes[j], self.axial_k)
+        k_now = wavenumber(self.shape, self.modes[j], self.axial_k,
+                           stretches=tuple(self.in_plane[i]))
         out.update(onset_h=win[0][0], mode=float(self.modes[j]),
-                   mode_is_largest=bool(j == len(self.modes) - 1),
+                   mode_is_largest=bool(self.modes[j] == np.max(self.modes)),
                    wavelength_dry_m=2 * math.pi / k * self.a_m,
-                   wavelength_current_m=2 * math.pi / k * self.a_m * float(self.in_plane[i]))
+                   wavelength_current_m=2 * math.pi / k_now * self.a_m)
         return out
 
     def summary(self) -> dict:
@@ -193,9 +195,9 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
     ``elements`` quadratic elements on a grid graded towards the bath face, its outer element
     ``h_bath`` (default: a twentieth of the shortest mode's wavelength / (2 pi), and no
     larger than the run's own outermost cell).  The undrained constraint is imposed by a
-    penalty on the multiplier's equations (:data:`PENALTY`; its margins are within 1e-5 of
+    penalty on the multiplier's equations (:data:`PENALTY`; its margins are within 2e-5 of
     the exact elimination, ``exact=True``, which takes the constraint's null space and is
-    slower)."""
+    slower; tests/test_linear_stability.py)."""
     from gelswell.model import shapes
     from gelswell.results import SwellingResult
     if not isinstance(result, SwellingResult):
@@ -208,16 +210,19 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
     desc = shapes.shape(shape, l0, params.geometry.inner_radius)
     rho = np.asarray(result.rho, dtype=float)
     if h_bath is None:
-        kmax = max(wavenumber(shape, float(np.max(modes))), 1.0)
+        kmax = max(wavenumber(shape, float(np.max(modes)), axial_k), 1.0)
         h_bath = min(0.05 / kmax, float(rho[-1] - rho[-2]) if len(rho) > 1 else 1.0)
-    disc = Discretisation(shape, graded_grid(float(rho[0]), elements, h_bath), breaks=rho)
+    # the domain is the shape's own, [inner, 1] (an FD run's profiles start at its first
+    # cell centre; np.interp holds their first value below it)
+    inner = float(params.geometry.inner_radius)
+    disc = Discretisation(shape, graded_grid(inner, elements, h_bath), breaks=rho)
     lumped = disc.lumped()
     prof = result.profiles
     times = np.asarray(result.profile_time_s, dtype=float) / 3600.0
     ms = [mode(shape, float(k), axial_k=axial_k) for k in modes]
     margin = {lim: np.empty((len(times), len(modes))) for lim in limits}
     ratio = np.empty(len(times))
-    in_plane = np.empty(len(times))
+    in_plane = np.empty((len(times), 2))
     unit = params.material.stress_unit
     dirs = desc.directions
     for i in range(len(times)):
@@ -233,7 +238,7 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
         penalty = PENALTY * max(float(np.max(np.abs(t.d))) / c.n, PENALTY_FLOOR)
         face = np.array([at[d][-1] for d in dirs], dtype=float)
         ratio[i] = face[0] / min(face[1], face[2])
-        in_plane[i] = min(face[1], face[2])
+        in_plane[i] = face[1], face[2]
         for j, m in enumerate(ms):
             K, M = disc.matrices(m, t, face, c)
             K = K / c.n
