@@ -368,10 +368,10 @@ class Discretisation:
         Bw = B * self.wt[:, None, None]
         Mloc = self._per_element(np.einsum("pai,paj->pij", Bw,
                                            np.einsum("ab,pbj->paj", same * gram, B)))
-        M = self._scatter(Mloc, glob, n)
-        prep = dict(B=B, Bw=Bw, Bf=Bf, glob=glob, n=n, free=free, gram=gram, M=M,
+        prep = dict(B=B, Bw=Bw, Bf=Bf, glob=glob, n=n, free=free, gram=gram,
                     rows=np.repeat(glob, glob.shape[1], axis=1).ravel(),
                     cols=np.tile(glob, (1, glob.shape[1])).ravel())
+        prep["M"] = self._scatter(Mloc, prep)
         self._modes[key] = prep
         return prep
 
@@ -380,12 +380,11 @@ class Discretisation:
         return np.add.reduceat(a, self.starts, axis=0)
 
     @staticmethod
-    def _scatter(loc, glob, n):
-        A = np.zeros((n, n))
-        k = glob.shape[1]
-        r = np.repeat(glob, k, axis=1)
-        c = np.tile(glob, (1, k))
-        np.add.at(A, (r.ravel(), c.ravel()), loc.reshape(loc.shape[0], -1).ravel())
+    def _scatter(loc, prep):
+        """The global matrix of the elements' matrices ``loc`` (E, nloc, nloc), through the
+        mode's element-to-global indices."""
+        A = np.zeros((prep["n"], prep["n"]))
+        np.add.at(A, (prep["rows"], prep["cols"]), loc.ravel())
         return A
 
     # ------------------------------------------------------------------ a state ----
@@ -447,7 +446,7 @@ class Discretisation:
         T = self.coupling(m, t) * pr["gram"]
         Kloc = self._per_element(np.einsum("pai,paj->pij", pr["Bw"],
                                            np.einsum("pab,pbj->paj", T, pr["B"])))
-        K = self._scatter(Kloc, pr["glob"], pr["n"])
+        K = self._scatter(Kloc, pr)
         if lam_face is not None and c is not None and c.law != "none":
             Tm = 2 * self.membrane_coupling(m, lam_face, c) * pr["gram"]
             nf = len(m.fields)
