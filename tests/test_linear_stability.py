@@ -175,6 +175,16 @@ def _surface_energy(F, c):
     return membrane.energy_invariants(I1s, Js, c)
 
 
+#: the radial functions U, V, W of the form's checks: quadratic (exact in the quadratic
+#: elements), U and V zero where the centre, axis or substrate holds them
+FIELDS = (lambda R: R * (0.7 + 0.2 * R), lambda R: R * (-0.4 + 0.9 * R),
+          lambda R: 0.3 + 0.5 * R - 0.6 * R * R)
+#: a state of each shape that varies along R (the Hessian is pointwise; equilibrium is not
+#: needed): its principal stretches
+STATES = {"sphere": lambda R: (1.3 + 0.4 * R**2, 1.2 + 0.1 * R, 1.2 + 0.1 * R),
+          "cylinder": lambda R: (1.3 + 0.4 * R**2, 1.2 + 0.1 * R, 1.15 + 0 * R),
+          "slab": lambda R: (1.3 + 0.4 * R**2, 1.15 + 0 * R, 1.15 + 0 * R)}
+
 CASES = [("sphere", 3, 0.0), ("sphere", 8, 0.0), ("cylinder", 3, 0.0), ("cylinder", 4, 2.5),
          ("cylinder", 0, 2.0),
          ("slab", 2.0, 0.0)]
@@ -189,15 +199,8 @@ def test_the_form_is_the_second_variation_of_the_3d_energy(shape, number, k_axia
     c = coefficients(**{"membrane.law": law})
     disc = ls.Discretisation(shape, np.linspace(0.0, 1.0, 6))
     m = ls.mode(shape, number, axial_k=k_axial)
-    # quadratic radial functions (exact in the quadratic elements), zero where held
-    U = lambda R: R * (0.7 + 0.2 * R)          # noqa: E731
-    V = lambda R: R * (-0.4 + 0.9 * R)         # noqa: E731
-    W = lambda R: 0.3 + 0.5 * R - 0.6 * R * R  # noqa: E731
-    x = np.concatenate([{"U": U, "V": V, "W": W}[f](disc_nodes(disc)) for f in m.fields])
-    # a state that varies along R (the Hessian is pointwise; equilibrium is not needed)
-    lam_of = {"sphere": lambda R: (1.3 + 0.4 * R**2, 1.2 + 0.1 * R, 1.2 + 0.1 * R),
-              "cylinder": lambda R: (1.3 + 0.4 * R**2, 1.2 + 0.1 * R, 1.15 + 0 * R),
-              "slab": lambda R: (1.3 + 0.4 * R**2, 1.15 + 0 * R, 1.15 + 0 * R)}[shape]
+    x = _nodal(disc, m)
+    lam_of = STATES[shape]
     mu_of = lambda R: -0.002 + 0.001 * R       # noqa: E731
     lam = np.array(lam_of(disc.R))
     t = ls.tangent(lam, c, mu=mu_of(disc.R))
@@ -208,7 +211,7 @@ def test_the_form_is_the_second_variation_of_the_3d_energy(shape, number, k_axia
     q_bulk = xf @ K @ xf
     Km, _ = disc.matrices(m, t, face, c)
     q_mem = xf @ Km @ xf - q_bulk
-    field, pts, norm = _frame_and_field(shape, number, k_axial, U, V, W)
+    field, pts, norm = _frame_and_field(shape, number, k_axial, *FIELDS)
     brute = 0.0
     for R, wR in zip(disc.R, disc.wt):
         l1, l2, l3 = lam_of(R)
@@ -243,24 +246,24 @@ def disc_nodes(disc):
     return out
 
 
+def _nodal(disc, m):
+    """The nodal values of :data:`FIELDS` for the fields the mode ``m`` moves."""
+    named = dict(zip("UVW", FIELDS))
+    return np.concatenate([named[f](disc_nodes(disc)) for f in m.fields])
+
+
 @pytest.mark.parametrize("shape,number,k_axial", CASES)
 def test_the_constraint_is_the_volume_change(shape, number, k_axial):
     """The undrained constraint's rows against the integral of tr(F0^-1 grad u) times the
     constrained angular function and the hat functions, from the Cartesian field."""
     disc = ls.Discretisation(shape, np.linspace(0.0, 1.0, 5))
     m = ls.mode(shape, number, axial_k=k_axial)
-    U = lambda R: R * (0.7 + 0.2 * R)          # noqa: E731
-    V = lambda R: R * (-0.4 + 0.9 * R)         # noqa: E731
-    W = lambda R: 0.3 + 0.5 * R - 0.6 * R * R  # noqa: E731
-    x = np.concatenate([{"U": U, "V": V, "W": W}[f](disc_nodes(disc)) for f in m.fields])
-    lam_of = lambda R: (1.3 + 0.4 * R**2, 1.2 + 0.1 * R,  # noqa: E731
-                        (1.2 + 0.1 * R) if shape == "sphere" else 1.15 + 0 * R)
-    if shape == "slab":
-        lam_of = lambda R: (1.3 + 0.4 * R**2, 1.15 + 0 * R, 1.15 + 0 * R)  # noqa: E731
+    x = _nodal(disc, m)
+    lam_of = STATES[shape]
     lam = np.array(lam_of(disc.R))
     pr = disc.prepare(m)
     Bc = disc.constraint(m, lam)
-    field, pts, norm = _frame_and_field(shape, number, k_axial, U, V, W)
+    field, pts, norm = _frame_and_field(shape, number, k_axial, *FIELDS)
     # the constrained angular function at each sample point
     brute = np.zeros(disc.E + 1)
     for R, wR, xi, e in zip(disc.R, disc.wt, disc.xi, disc.elem):
