@@ -379,7 +379,6 @@ class _Adaptive:
         self.halved = False         # the step being tried was halved after a Newton failure
         self.crawl = 0              # accepted steps in a row that each needed a halving
         self._progress_mark()
-        self.mark_stop = self.next_stop
         self.slowest = 0.0          # the longest wall time of a step attempt
         self.attempt_wall, self.attempted = self.mark_wall, False
 
@@ -400,8 +399,9 @@ class _Adaptive:
         return step, False
 
     def _progress_mark(self, now=None):
-        """Remember the time reached, the wall time and the attempts made so far."""
-        self.mark_tau, self.mark_attempts = self.tau, 0
+        """Remember the time reached, the output time aimed at and the wall time; no attempt
+        completed since."""
+        self.mark_tau, self.mark_stop, self.mark_attempts = self.tau, self.next_stop, 0
         self.mark_wall = clock() if now is None else now
 
     def _stalled(self, step) -> None:
@@ -416,7 +416,6 @@ class _Adaptive:
         if (self.tau > self.mark_tau and self.tau >= self.mark_tau * (1 + STALL_PROGRESS)) \
                 or self.next_stop != self.mark_stop:
             self._progress_mark(now)
-            self.mark_stop = self.next_stop
             return
         waited = now - self.mark_wall
         if waited >= max(STALL_S, STALL_STEPS * self.slowest) \
