@@ -371,6 +371,12 @@ def test_read_fields_refuses_what_is_not_a_run(tmp_path):
     (tmp_path / "fields.xdmf").write_text("<Xdmf><Domain></Xdmf>")
     with pytest.raises(OutputError, match="cannot be read"):
         gelswell.read_fields(tmp_path)
+    # DOLFINx's own layout, one temporal collection per field: meshio would keep the last
+    series = "".join(f'<Grid Name="{n}" GridType="Collection" CollectionType="Temporal"/>'
+                     for n in ("J", "displacement"))
+    (tmp_path / "fields.xdmf").write_text(f"<Xdmf><Domain>{series}</Domain></Xdmf>")
+    with pytest.raises(OutputError, match="one time series per field"):
+        gelswell.read_fields(tmp_path)
 
 
 # ---- other shapes described as the sphere ----

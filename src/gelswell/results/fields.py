@@ -53,7 +53,13 @@ def read_fields(out_dir) -> Fields:
     import xml.etree.ElementTree as ET
 
     import meshio
+
+    from gelswell.results.xdmf import temporal_collections
     try:
+        if temporal_collections(path) > 1:
+            raise OutputError(f"{path} holds one time series per field (the layout of a run "
+                              "that stopped before its end rewrote it): a reader would see "
+                              "one field only; ParaView opens it.")
         with redirect_stdout(io.StringIO()), meshio.xdmf.TimeSeriesReader(str(path)) as rd:
             points, cells = rd.read_points_cells()
             times, steps = [], []
@@ -70,17 +76,6 @@ def read_fields(out_dir) -> Fields:
         if all(n in s for s in steps):
             a = np.stack([s[n] for s in steps])
             data[n] = a[..., 0] if a.ndim == 3 and a.shape[-1] == 1 else a
-    if _collections(path) > 1:
-        raise OutputError(f"{path} holds one time series per field (the layout of a run that "
-                          "stopped before its end rewrote it): a reader would see one field "
-                          "only; ParaView opens it.")
     return Fields(points=np.asarray(points), cells=list(cells), time_h=np.asarray(times),
                   data=data)
 
-
-def _collections(path: Path) -> int:
-    """The number of temporal collections in the XDMF file (a run's own layout: 1)."""
-    import xml.etree.ElementTree as ET
-    domain = ET.parse(path).getroot().find("Domain")
-    return 0 if domain is None else sum(1 for g in domain
-                                        if g.get("CollectionType") == "Temporal")

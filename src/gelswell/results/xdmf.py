@@ -19,6 +19,14 @@ MESH_POINTER = "xpointer(/Xdmf/Domain/Grid[@GridType='Uniform'][1]/*[self::Topol
                "self::Geometry])"
 
 
+def temporal_collections(path: Path) -> int:
+    """The number of temporal collections in the XDMF file ``path``: 1 once
+    :func:`one_collection` has rewritten it, one per field in DOLFINx's own layout."""
+    domain = ET.parse(path).getroot().find("Domain")
+    return 0 if domain is None else sum(1 for g in domain
+                                        if g.get("CollectionType") == "Temporal")
+
+
 def one_collection(path: Path) -> bool:
     """Rewrite the XDMF file ``path`` as one temporal collection; False (unchanged) if it
     is not the layout DOLFINx writes."""
