@@ -415,7 +415,8 @@ def test_cli_writes_the_analysis(tmp_path, capsys, ramp_run):
     (["--modes", "1e9"], "out of range"),
     (["--elements", "3"], "elements"),
     (["--axial-k", "1"], "cylinder"),
-    (["--out", "/proc/no/such"], "cannot be made"),
+    (["--out", "/proc/no/such"], "cannot create the output folder"),
+    (["--out", ""], "--out '' is not allowed"),
 ])
 def test_cli_refuses_bad_input(tmp_path, capsys, ramp_run, argv, words):
     run = tmp_path / "r"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from gelswell.cli.common import check_out, out_arg
 from gelswell.errors import ParameterError
 from gelswell.model import linear_stability as ls
 from gelswell.studies import stability as st
@@ -71,11 +72,11 @@ def cmd_stability(args) -> int:
     if not (run / "profiles.npz").is_file():
         raise ParameterError(f"{str(run)!r} has no profiles.npz: the analysis needs the run's "
                              "stored profiles.")
+    out = check_out(out_arg(args.out, run))
     limits = ls.LIMITS if args.limit == "both" else (args.limit,)
     res = SwellingResult.load(run)
     an = st.analyse(res, _modes(args.modes), limits=limits, elements=args.elements,
                     axial_k=args.axial_k)
-    out = Path(args.out) if args.out else run
     paths = an.save(out)
     if not args.no_figure:
         paths += an.figure(out)

@@ -101,14 +101,13 @@ class StabilityAnalysis:
         from pathlib import Path
 
         from gelswell.errors import OutputError
+        from gelswell.results import outdir
         from gelswell.results.io import jsonable
         from gelswell.results.outdir import write_atomic
         out = Path(out)
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise OutputError(f"the folder {str(out)!r} cannot be made ({exc.strerror}): give "
-                              "--out a folder that can be written.") from None
+        message = outdir.check(out)
+        if message:
+            raise OutputError(message)
         head = ["time_h", self.mode_name, "surface_stretch_ratio"] + [
             f"margin_{x}" for x in self.margin]
         lines = [",".join(head)] + [",".join(f"{v:.10g}" for v in r) for r in self.rows()]
