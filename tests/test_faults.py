@@ -237,8 +237,10 @@ def test_interrupt_keeps_history_and_summary(tmp_path, sig, status):
     # here let a fast machine, or a process starved by a parallel test, finish first)
     _wait_for(out / "checkpoint.npz", p)
     p.send_signal(sig)
-    assert p.wait(timeout=60) == status
-    one_sentence(p.stderr.read())
+    rc = p.wait(timeout=60)
+    err = p.stderr.read()
+    assert rc == status, err[-3000:]       # what the run said, if it ended otherwise
+    one_sentence(err)
     s, h = _consistent(out)
     assert s["complete"] is False and sig.name in s["message"]
     assert s["tau_end"] == pytest.approx(h["tau"][-1], rel=1e-15)
