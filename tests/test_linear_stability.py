@@ -475,3 +475,69 @@ def test_cli_refuses_what_it_cannot_analyse(tmp_path, capsys, ramp_run):
     (run / "profiles.npz").unlink()
     rc, _, err = run_cli(["stability", str(run)], capsys)
     assert rc == 2 and "has no profiles.npz" in one_sentence(err)
+
+
+# ------------------------------------------- the local rule of a membrane-covered bath ----
+RULE_CASES = [   # (shape, membrane G_m in Pa or None: bare), the analysis' verdict checked below
+    ("sphere", None), ("sphere", 1.0), ("sphere", 1e4), ("sphere", 1e5),
+    ("sphere", 1.14e6), ("sphere", 2.24e6),
+    ("cylinder", None), ("cylinder", 1.0), ("cylinder", 1e4), ("cylinder", 1e5),
+    ("cylinder", 2.24e6),
+    ("slab", None),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("shape,G_m", RULE_CASES)
+def test_the_local_rule_agrees_with_the_analysis(shape, G_m):
+    """The rule a mesh run applies at a membrane-covered bath (the face's half-space with the
+    membrane, over the band of wavenumbers from the swollen layer's depth to the shortest
+    mode), applied to a 1-D run's bath face, gives the 1-D analysis' verdict: unstable for
+    the bare gel, a weak membrane (G_m = 1 Pa, the bare rule back) and G_m = 1e4 Pa, which
+    the analysis calls unstable; stable for G_m = 1e5 Pa and the paper's membranes.  A
+    cylinder's rule counts the hoop waves, as the analysis' modes n do."""
+    values = {"geometry.shape": shape, "numerics.n_profiles": 20}
+    if G_m is not None:
+        values.update({"membrane.law": "paper", "membrane.G_m": G_m})
+    res = gelswell.simulate(gelswell.preset("free").with_values(values), hours=20)
+    an = st.analyse(res, ls.default_modes(shape, 12))
+    rule = st.local_rule(res, along="a" if shape == "cylinder" else "both")
+    expected_unstable = G_m is None or G_m < 1e5
+    for limit in ls.LIMITS:
+        assert bool(an.windows(limit)) == expected_unstable, (limit, an.onset(limit))
+        assert bool(rule.windows(limit)) == expected_unstable, (limit, rule.windows(limit))
+        if expected_unstable:          # both from the first instants
+            assert an.windows(limit)[0][0] < 1e-3 and rule.windows(limit)[0][0] < 3e-3
+        else:                          # the rule is the more cautious of the two
+            assert np.min(rule.margin[limit]) > 0
+    if G_m is None and shape != "slab":
+        # the bare gel's drained window ends within 2 % of the analysis' (the short waves)
+        end_an, end_rule = an.windows("drained")[-1][1], rule.windows("drained")[-1][1]
+        assert end_rule == pytest.approx(end_an, rel=2e-2)
+
+
+def test_the_weak_membrane_limit_is_the_bare_rule():
+    """G_m -> 0: the covered face's margins tend to the bare face's (the membrane's share
+    goes as G_m), at every wavenumber of the band."""
+    c = coefficients("free")
+    face, sigma = (5.8, 1.0066, 1.0066), 0.0
+    bare = ls.local_margins(face, sigma, 0.01, c)
+    for G_m, tol in ((1e2, 0.2), (1.0, 3e-3), (1e-2, 3e-5)):
+        cm = coefficients("free", **{"membrane.law": "paper", "membrane.G_m": G_m})
+        covered = ls.local_margins(face, sigma, 0.01, cm)
+        for limit in ls.LIMITS:
+            assert covered[limit] >= bare[limit] - 1e-9
+            assert covered[limit] == pytest.approx(bare[limit], abs=tol)
+
+
+def test_the_band_and_the_layer_depth():
+    """The band runs from 1/depth (at least the lowest surface mode) to the shortest mode;
+    the depth of a step profile is its step's, on every shape's measure."""
+    assert ls.local_band(0.0) == (ls.SHORTEST_MODE, ls.SHORTEST_MODE)
+    assert ls.local_band(math.inf) == (ls.LONGEST_WAVENUMBER, ls.SHORTEST_MODE)
+    assert ls.local_band(0.01) == (100.0, ls.SHORTEST_MODE)
+    rho = np.linspace(0.0, 1.0, 20001)
+    J = np.where(rho > 0.9, 5.0, 1.5)
+    assert ls.layer_depth(rho, J, 1) == pytest.approx(0.1, rel=1e-3)
+    assert ls.layer_depth(rho, J, 3) == pytest.approx((1 - 0.9**3) / 3, rel=1e-3)
+    assert ls.layer_depth(rho, np.full_like(rho, 2.0), 3) == math.inf

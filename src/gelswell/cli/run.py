@@ -55,7 +55,10 @@ def _report(res, name: str, solver: str, out: Path) -> int:
         print(f"{name} ({solver}, time scale '{res.time_scale}'): "
               f"final stretch {s['final_stretch']:.6f} at {s['t_end_h']:.3g} h "
               f"({eq_text}); 95 % of the change {t95_text}; outputs in {out}/")
-        words = stability.describe(s.get("surface_stability", {}))
+        least = (res.stats.get("surface_margin_min") or {}).get("value")
+        covered = res.parameters.get("membrane.law", "none") != "none"
+        words = stability.describe(s.get("surface_stability", {}), covered=covered,
+                                   least_margin=least)
         if words is not None:
             print(f"surface: {words}")
     return 0

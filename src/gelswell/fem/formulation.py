@@ -220,6 +220,11 @@ class Mesh:
             rmax["time_h"] = rmax["time_tau"] * stepper.seconds_per_tau / 3600.0
         res.stats.update(mesh=stepper.params.geometry.mesh, dofs=stepper.post.dofs(),
                          surface_stress_extreme=ext, surface_stretch_ratio_max=rmax)
+        if self.covered(stepper):
+            least = dict(stepper.post.margin_min)
+            if least["time_tau"] is not None:
+                least["time_h"] = least["time_tau"] * stepper.seconds_per_tau / 3600.0
+            res.stats["surface_margin_min"] = least
         if not self.final_state_known(stepper.prob):
             held = ", ".join(n for n in self.HOLDING if n in stepper.prob.tag)
             res.warnings.append(
@@ -244,24 +249,71 @@ class Mesh:
         homogeneous final state, and gelswell no exact one for it."""
         return not any(name in prob.tag for name in self.HOLDING)
 
+    #: the bath vertices of largest stretch ratio that the local rule of a membrane-covered
+    #: bath reads at every step
+    RULE_VERTICES = 3
+
+    def covered(self, stepper) -> bool:
+        """Whether the bath is ruled as membrane-covered (docs/stability.md)."""
+        return stepper.params.membrane.present and stepper.num.surface_rule == "auto"
+
     def verdict(self, stepper, tau: float) -> str | None:
-        """Stop a run whose bath's stretch ratio has crossed the creasing threshold
-        (``numerics.on_instability = stop``); ``warn`` records it once and goes on."""
-        value, at = stepper.post.ratio_now
-        if value <= stability.CREASE_RATIO or stepper.crossed is not None:
+        """Stop a run whose bath has turned unstable (``numerics.on_instability = stop``):
+        a bare bath where its stretch ratio passes the creasing threshold, a
+        membrane-covered one where its local rule's margin turns negative
+        (:func:`gelswell.model.linear_stability.local_margins`); ``warn`` records it once
+        and goes on."""
+        if stepper.crossed is not None:
             return None
         hours = tau * stepper.seconds_per_tau / 3600.0
-        where = ", ".join(f"{x:.3g}" for x in at) if at is not None else "?"
-        words = (f"the bath's surface stretch ratio reached {value:.3g} at t = {hours:.6g} h "
-                 f"at ({where}), beyond the creasing threshold {stability.CREASE_RATIO:g} "
-                 "(docs/stability.md): the surface creases there and the symmetric solution "
-                 "this run computes is no longer the physical one")
+        words = (self._covered_words(stepper, tau, hours) if self.covered(stepper)
+                 else self._bare_words(stepper, hours))
+        if words is None:
+            return None
         stepper.crossed = words
         if stepper.num.on_instability == "warn":
             return None
         return (words + "; the run stopped, its outputs are kept (a preswollen gel, larger "
-                "material.J0, or a slower numerics.bath_ramp keeps the ratio lower; "
+                "material.J0, or a slower numerics.bath_ramp keeps the surface stable; "
                 "numerics.on_instability = warn runs on at the user's risk).")
+
+    @staticmethod
+    def _where(at) -> str:
+        return ", ".join(f"{x:.3g}" for x in at) if at is not None else "?"
+
+    def _bare_words(self, stepper, hours: float) -> str | None:
+        value, at = stepper.post.ratio_now
+        if value <= stability.CREASE_RATIO:
+            return None
+        return (f"the bath's surface stretch ratio reached {value:.3g} at t = {hours:.6g} h "
+                f"at ({self._where(at)}), beyond the creasing threshold "
+                f"{stability.CREASE_RATIO:g} (docs/stability.md): the surface creases there and "
+                "the symmetric solution this run computes is no longer the physical one")
+
+    def _covered_words(self, stepper, tau: float, hours: float) -> str | None:
+        from gelswell.model.linear_stability import local_margins
+        post, c = stepper.post, stepper.c_numbers
+        depth = post.layer_depth()
+        least = None
+        for r, face, sigma, at in post.face_states(self.RULE_VERTICES):
+            for limit, m in local_margins(face, sigma, depth, c).items():
+                if least is None or m < least[0]:
+                    least = (m, limit, r, at)
+        if least is None:
+            return None
+        rec = post.margin_min
+        if rec["value"] is None or least[0] < rec["value"]:
+            post.margin_min = {"value": least[0], "limit": least[1], "at": least[3],
+                               "time_tau": tau, "surface_stretch_ratio": least[2],
+                               "layer_depth": depth}
+        m, limit, r, at = least
+        if m >= 0.0:
+            return None
+        return (f"the membrane-covered bath's local stability margin fell to {m:.3g} "
+                f"({limit} limit) at t = {hours:.6g} h at ({self._where(at)}), surface stretch "
+                f"ratio {r:.3g}: the membrane no longer holds the surface there "
+                "(docs/stability.md) and the symmetric solution this run computes is no "
+                "longer the physical one")
 
 
 RADIAL, MESH = Radial(), Mesh()

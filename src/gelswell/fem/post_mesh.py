@@ -53,6 +53,7 @@ class MeshPost:
         self.phi_b.x.array[prob.bath_mu_dofs] = 1.0
         self.f_step_inflow = compat.form(ufl.action(prob.residual_solvent, self.phi_b))
         self.sigma_nn = self._normal_stress(u, p, c)
+        self.prob_u = u
         self.f_stress = compat.form(self.sigma_nn * wgt * ds)
         self.ratio = self._stretch_ratio(u)
         self._lumping_setup(ds)
@@ -63,6 +64,8 @@ class MeshPost:
         #: the largest surface stretch ratio over the run, where and when
         self.ratio_max = {"value": 0.0, "at": None, "time_tau": None}
         self.ratio_now = (1.0, None)
+        #: the least local margin of a membrane-covered bath over the run (formulation.Mesh)
+        self.margin_min = {"value": None, "limit": None, "at": None, "time_tau": None}
 
     def scalar(self, f) -> float:
         return compat.assemble_scalar(self.comm, f)
@@ -91,6 +94,11 @@ class MeshPost:
         self.b_num = compat.create_vector(self.f_lump_num)
         self.f_lump_ratio = compat.form(self.ratio * q * ds)
         self.b_ratio = compat.create_vector(self.f_lump_ratio)
+        # the bath face's state for the local rule (face_states): its surface invariants
+        # and J, lumped like the ratio
+        I1s, Js = self.geom.surface_invariants(self.prob_u)
+        self.f_lump_face = [compat.form(e * q * ds) for e in (I1s, Js, self.geom.J(self.prob_u))]
+        self.b_face = [compat.create_vector(f) for f in self.f_lump_face]
         f_area = compat.form(q * ds)
         den = compat.create_vector(f_area)
         self._assemble(den, f_area)
@@ -214,6 +222,49 @@ class MeshPost:
         if value > self.ratio_max["value"]:
             self.ratio_max = {"value": value, "at": at, "time_tau": tau}
         return value
+
+    def _lumped(self, b, f) -> np.ndarray:
+        self._assemble(b, f)
+        vals = np.zeros(len(self.den))
+        on = self.den > 0
+        vals[on] = self._local(b)[on] / self.den[on]
+        return vals
+
+    def face_states(self, count: int) -> list:
+        """The ``count`` bath vertices of largest surface stretch ratio over all ranks (the
+        same list on every rank), each ``(r, (lambda_n, lambda_a, lambda_b), sigma_nn in
+        kT/Omega, position)``: the state the local rule of a membrane-covered bath reads
+        (docs/stability.md)."""
+        I1s, Js, J = (self._lumped(b, f) for b, f in zip(self.b_face, self.f_lump_face))
+        sig = self.surface_stress_vertices() / self.unit
+        own = self.on_bath
+        disc = np.sqrt(np.maximum(I1s[own] ** 2 / 4 - Js[own] ** 2, 0.0))
+        la = np.sqrt(np.maximum(I1s[own] / 2 + disc, 1e-300))
+        lb = np.sqrt(np.maximum(I1s[own] / 2 - disc, 1e-300))
+        lam_n = J[own] / np.maximum(Js[own], 1e-300)
+        r = lam_n / lb
+        best = np.argsort(-r)[:count]
+        local = [(float(r[i]), (float(lam_n[i]), float(la[i]), float(lb[i])), float(sig[own][i]),
+                  self.x1[own[i], : self.geom.gdim].tolist()) for i in best]
+        every = [x for part in self.comm.allgather(local) for x in part]
+        return sorted(every, key=lambda x: -x[0])[:count]
+
+    def layer_depth(self) -> float:
+        """The depth (units of a) of the swollen surface layer: the excess swelling over the
+        core's per bath area over the bath's mean excess, (int J dV - J_core V) /
+        (A (J_bath - J_core)), J_core the least vertex J (inf for a homogeneous gel)."""
+        from mpi4py import MPI
+
+        from gelswell.mpi import allreduce
+        self._assemble(self.b_J, self.f_lump_J)
+        Jv = self._local(self.b_J) / self.vol
+        n_own = self.V1.dofmap.index_map.size_local
+        core = allreduce(self.comm, float(np.min(Jv[:n_own])) if n_own else np.inf, MPI.MIN)
+        bath = self.scalar(self.f_J_bath) / self.area0 - core
+        if not bath > 1e-9 * (core + bath):
+            return float("inf")
+        excess = self.scalar(self.f_volume) - core * self.volume0
+        return max(excess, 0.0) / (self.area0 * bath)
 
     def step_inflow(self) -> float:
         """Water taken up over the last step, per dry volume (the consistent flux)."""

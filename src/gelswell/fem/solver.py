@@ -31,6 +31,7 @@ from gelswell.fem.snes import (
     petsc_error_sentence,
     snes_parts,
 )
+from gelswell.model import constitutive as cl
 from gelswell.model import equilibrium
 from gelswell.model.parameters import Parameters, from_dict
 from gelswell.stepping import (
@@ -147,7 +148,8 @@ class FemStepper:
         self.snes, self.guard = self.solver.snes, self.solver.guard
         self.x = compat.petsc_vec(self.prob.w)
         self.form = self.prob.form
-        self.crossed = None        # the words of the bath's crossing of the creasing threshold
+        self.crossed = None        # the words of the bath's crossing of its stability rule
+        self.c_numbers = cl.Coefficients.from_parameters(params)   # the laws' numbers
         self.signals_at_start = signals.count()
         eq = equilibrium.solve(params)
         # NaN: no exact final state for this run (a mesh held on part of its boundary)

@@ -132,14 +132,9 @@ def equilibrium_stretch(c: cl.Coefficients, lam_max: float = 1e3, shape: str = "
     return float(lam)
 
 
-def jump_surface_ratio(params: Parameters) -> float:
-    """The bath face's stretch ratio lambda_n / lambda_t just after the jump of the bath's
-    potential at t = 0+ (docs/stability.md): the surface layer swells at once to mu = 0
-    while the dry core still holds it at the prepared stretch l0 in plane, under the
-    membrane's pressure at l0 (the sphere's: a mesh's reference shape).  Its normal stretch
-    lambda solves mu_mix(l0^2 lambda) + sigma'_n(lambda, l0, l0) + P_m(l0) = 0 (a layer
-    bonded at l0 under that pressure); the ratio is lambda / l0.  The 1-D runs' largest
-    ratio is this to 2e-3 (tests/test_stability.py)."""
+def _jump_layer(params: Parameters):
+    """(lambda_n, l0, the membrane's pressure at l0 in kT/Omega, Coefficients) of the
+    surface layer just after the jump (:func:`jump_surface_ratio`)."""
     c = cl.Coefficients.from_parameters(params)
     l0 = params.material.J0 ** (1.0 / 3.0)
     slab = shapes.shape("slab", l0)
@@ -158,7 +153,30 @@ def jump_surface_ratio(params: Parameters) -> float:
         raise EquilibriumError("no state of the surface layer at t = 0+ balances mixing, "
                                "network and membrane for these parameters.")
     lam = brentq(f, grid[k[0]], grid[k[0] + 1], xtol=1e-14, rtol=1e-14)
-    return float(lam / l0)
+    return float(lam), l0, P, c
+
+
+def jump_surface_margin(params: Parameters) -> tuple:
+    """(margin, limit): the least local stability margin of the membrane-covered bath face
+    just after the jump (:func:`gelswell.model.linear_stability.local_margins` of the layer
+    of :func:`jump_surface_ratio`, of zero depth, under the membrane's pressure at l0)."""
+    from gelswell.model.linear_stability import local_margins
+    lam, l0, P, c = _jump_layer(params)
+    m = local_margins((lam, l0, l0), -P, 0.0, c)
+    limit = min(m, key=m.get)
+    return float(m[limit]), limit
+
+
+def jump_surface_ratio(params: Parameters) -> float:
+    """The bath face's stretch ratio lambda_n / lambda_t just after the jump of the bath's
+    potential at t = 0+ (docs/stability.md): the surface layer swells at once to mu = 0
+    while the dry core still holds it at the prepared stretch l0 in plane, under the
+    membrane's pressure at l0 (the sphere's: a mesh's reference shape).  Its normal stretch
+    lambda solves mu_mix(l0^2 lambda) + sigma'_n(lambda, l0, l0) + P_m(l0) = 0 (a layer
+    bonded at l0 under that pressure); the ratio is lambda / l0.  The 1-D runs' largest
+    ratio is this to 2e-3 (tests/test_stability.py)."""
+    lam, l0, _, _ = _jump_layer(params)
+    return lam / l0
 
 
 def solve(params: Parameters) -> EquilibriumState:

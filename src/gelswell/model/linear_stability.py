@@ -39,7 +39,7 @@ takes by complex steps.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
@@ -491,7 +491,12 @@ def smallest(K, M, Z=None) -> float:
 
 
 # ------------------------------------------------------------------ the modes of a run ----
-def default_modes(shape: str, count: int = 30, largest: float = 2000.0) -> np.ndarray:
+#: the shortest mode the analysis takes by default (l, n or k H): the shortest wave it
+#: counts, 2 pi a / 2000 (the model has no length below which a wave is excluded)
+SHORTEST_MODE = 2000.0
+
+
+def default_modes(shape: str, count: int = 30, largest: float = SHORTEST_MODE) -> np.ndarray:
     """``count`` modes spread logarithmically: the degrees or azimuthal numbers from 2 to
     ``largest`` (distinct integers), the slab's k H from 0.5."""
     base = shape.replace("hollow-", "")
@@ -518,3 +523,95 @@ def wavenumber(shape: str, number: float, axial_k: float = 0.0, stretches=(1.0, 
     if base == "cylinder":
         return math.hypot(number / s1, axial_k / s2)
     return float(number) / s1
+
+
+# ------------------------------------------------ the local rule at a bath face ----
+# A mesh run has no profile along its bath normal to analyse; it has its bath face's state.
+# The local problem (docs/stability.md, "The rule of a membrane-covered bath") is the
+# half-space in that state, homogeneous, covered by the membrane in its state: with no
+# length of its own, its bulk margin is the same at every wavenumber k, while the membrane's
+# share grows as k (its energy goes as k^2 |du|^2 per area, the bulk's and the norm's as k).
+# The margin is the least eigenvalue of K_bulk + k K_membrane, a concave function of k, so
+# on a band of wavenumbers it is least at one of the band's ends.  The band: from the
+# longest wave the swollen surface layer carries, k = 1/delta (delta the layer's depth;
+# longer waves reach the core, which holds them), or the shape's lowest surface mode, to the
+# shortest wave the analysis counts (SHORTEST_MODE / a).
+
+#: the half-space is a slab of this k H, held at its base (exp(-2 k H) ~ 4e-11: no base)
+HALF_SPACE_KH = 12.0
+#: the lowest surface mode's wavenumber, 1/a (a sphere's l = 2 has sqrt(6), a cylinder's
+#: n = 2 has 2)
+LONGEST_WAVENUMBER = 2.0
+_HALF_SPACE: dict = {}
+
+
+def _half_space():
+    if not _HALF_SPACE:
+        disc = Discretisation("slab", graded_grid(0.0, 16, 0.05 / HALF_SPACE_KH))
+        _HALF_SPACE.update(disc=disc, lumped=disc.lumped(), mode=mode("slab", HALF_SPACE_KH))
+    return _HALF_SPACE
+
+
+def half_space_margins(face, sigma_n: float, c: cl.Coefficients, k: float,
+                       along: str = "both") -> dict:
+    """The margins (drained, undrained) of the homogeneous half-space in the bath face's
+    state at the wavenumber ``k`` (1/a, dry), with the membrane of ``c``: ``face`` the
+    stretches (normal, in-plane a, in-plane b), ``sigma_n`` the true normal stress at the
+    face (kT/Omega).  The least over waves along a and along b (``along = "a"``: along a
+    only, the waves a 1-D analysis of hoop modes counts)."""
+    hs = _half_space()
+    disc, m = hs["disc"], hs["mode"]
+    lam_n, la, lb = (float(x) for x in face)
+    # the membrane's thickness in units of the slab's dry thickness H = kH / k
+    cm = replace(c, h_over_a=c.h_over_a * k / HALF_SPACE_KH) if c.law != "none" else c
+    out = {"drained": math.inf, "undrained": math.inf}
+    orders = ((la, lb),) if (along == "a" or abs(la - lb) <= 1e-9 * max(la, lb)) \
+        else ((la, lb), (lb, la))
+    for along, across in orders:
+        lf = np.array([lam_n, along, across])
+        lam = np.repeat(lf[:, None], disc.R.size, axis=1)
+        t = tangent(lam, c, sigma=np.full(disc.R.size, float(sigma_n)))
+        K, M = disc.matrices(m, t, lf, cm)
+        K = K / c.n
+        out["drained"] = min(out["drained"], smallest(K, M))
+        penalty = PENALTY * max(float(np.max(np.abs(t.d))) / c.n, PENALTY_FLOOR)
+        Bc = disc.constraint(m, lam)
+        out["undrained"] = min(out["undrained"],
+                               smallest(K + penalty * Bc.T @ (Bc / hs["lumped"][:, None]), M))
+    return out
+
+
+def local_band(depth: float) -> tuple:
+    """The band of wavenumbers (1/a) of the local rule for a swollen layer ``depth`` deep
+    (units of a; inf: no layer, a homogeneous gel)."""
+    shortest = SHORTEST_MODE
+    if not depth < math.inf:        # no layer (or no measure of it): the whole band
+        return (LONGEST_WAVENUMBER, shortest)
+    longest = shortest if depth <= 0 else max(LONGEST_WAVENUMBER, 1.0 / depth)
+    return (min(longest, shortest), shortest)
+
+
+def local_margins(face, sigma_n: float, depth: float, c: cl.Coefficients,
+                  along: str = "both") -> dict:
+    """The least margin (drained, undrained) of the membrane-covered bath face over the
+    band :func:`local_band` of ``depth``: its two ends (the margin is concave in k)."""
+    lo, hi = local_band(depth)
+    ends = [half_space_margins(face, sigma_n, c, k, along) for k in sorted({lo, hi})]
+    return {lim: min(e[lim] for e in ends) for lim in LIMITS}
+
+
+def layer_depth(rho, J, dim: int) -> float:
+    """The depth of the swollen surface layer of a 1-D profile ``J(rho)`` (rho the dry
+    coordinate, the bath at its end; ``dim`` 3 sphere, 2 cylinder, 1 slab): the excess
+    swelling over the core's, per bath area, over the face's excess,
+    int (J - J_core) rho^(dim-1) drho / (J_face - J_core), J_core = min J (inf where the
+    profile is homogeneous)."""
+    rho, J = np.asarray(rho, dtype=float), np.asarray(J, dtype=float)
+    core = float(np.min(J))
+    face = float(J[-1]) - core
+    if not face > 1e-9 * float(J[-1]):
+        return math.inf
+    w = rho ** (dim - 1)
+    excess = float(np.sum(0.5 * ((J[1:] - core) * w[1:] + (J[:-1] - core) * w[:-1])
+                          * np.diff(rho)))
+    return excess / (face * float(rho[-1]) ** (dim - 1))

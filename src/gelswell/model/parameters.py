@@ -210,6 +210,9 @@ class Numerics:
     #                              crossover, docs/performance.md section 6)
     on_instability: str = "stop"  # meshes: "stop" (exit 3) when the bath's stretch ratio
     #                              passes the creasing threshold, "warn": go on (docs/stability.md)
+    surface_rule: str = "auto"    # meshes: "auto": a bare bath by the creasing ratio 2.4, a
+    #                              membrane-covered one by its local linear rule; "crease": the
+    #                              ratio 2.4 on every bath (docs/stability.md)
 
     def __post_init__(self) -> None:
         for name in ("n_elements", "degree_u", "degree_mu", "quadrature_degree", "n_steps",
@@ -272,6 +275,9 @@ _CHOICES = {
     "time_scale": (TIME_SCALES, "choose 'paper' or 'physical'."),
     "on_instability": (("stop", "warn"), "choose 'stop' (a mesh run stops where its surface "
                                          "creases) or 'warn'."),
+    "surface_rule": (("auto", "crease"), "choose 'auto' (a membrane-covered bath by its own "
+                                         "local rule, a bare one by the creasing ratio) or "
+                                         "'crease' (the creasing ratio on every bath)."),
 }
 
 

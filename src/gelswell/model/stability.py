@@ -81,9 +81,10 @@ def report(t_h, r) -> dict:
                           "above at the end of the run); docs/stability.md"}
 
 
-def describe(rep: dict) -> str | None:
+def describe(rep: dict, covered: bool = False, least_margin: float | None = None) -> str | None:
     """One line for the end of a run: the creasing and Biot windows, or None if the run
-    stayed below both."""
+    stayed below both.  ``covered``: a membrane covers the bath, whose thresholds are the
+    bare surface's; ``least_margin`` the least local margin a mesh run found there."""
     if not rep or not rep["crease_windows_h"]:
         return None
 
@@ -97,6 +98,14 @@ def describe(rep: dict) -> str | None:
     if rep["biot_windows_h"]:
         words += (f" and Biot's {rep['biot_threshold']:g} over "
                   f"{span(rep['biot_windows_h'])}")
+    if covered:
+        held = ("a mesh run's local rule found the membrane-covered surface stable (least "
+                f"margin {least_margin:.3g})" if least_margin is not None and least_margin >= 0
+                else "whether the membrane holds it is what the run's rule (a mesh run) or "
+                "gelswell stability (a 1-D run) tells")
+        return (words.replace("the creasing threshold", "the bare surface's creasing "
+                              "threshold", 1)
+                + f": those are a bare surface's thresholds; {held} (docs/stability.md).")
     return words + ": a real 2-D or 3-D gel's surface creases there; this symmetric solution " \
         "does not (docs/stability.md)."
 

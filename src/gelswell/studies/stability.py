@@ -254,3 +254,51 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
                              modes=modes, margin=margin, surface_ratio=ratio,
                              in_plane=in_plane, a_m=params.geometry.a, elements=elements,
                              axial_k=float(axial_k))
+
+
+@dataclass
+class LocalRule:
+    """The local rule of a membrane-covered bath (:func:`gelswell.model.linear_stability.
+    local_margins`) on a 1-D run's stored states: the least margin at each stored time in
+    each limit, and the swollen layer's depth (units of a)."""
+
+    time_h: np.ndarray
+    margin: dict
+    depth: np.ndarray
+
+    def windows(self, limit: str) -> list:
+        from gelswell.model.stability import windows
+        return windows(self.time_h, -self.margin[limit], 0.0)
+
+
+def local_rule(result, along: str = "both") -> LocalRule:
+    """The rule a mesh run applies at its bath (docs/stability.md), applied to the bath face
+    of each stored profile of the 1-D run ``result``: its face's stretches and normal stress,
+    and the depth of its swollen layer (:func:`gelswell.model.linear_stability.layer_depth`).
+    ``along = "a"``: waves along the face's first in-plane direction only (a cylinder's
+    hoop: the waves of the analysis' modes n with no axial k)."""
+    from gelswell.model import shapes
+    from gelswell.model.linear_stability import layer_depth, local_margins
+    from gelswell.results import SwellingResult
+    if not isinstance(result, SwellingResult):
+        result = SwellingResult.load(result)
+    params = _params_of(result)
+    shape = params.geometry.shape
+    c = cl.Coefficients.from_parameters(params)
+    desc = shapes.shape(shape, params.material.J0 ** (1.0 / 3.0), params.geometry.inner_radius)
+    dirs = desc.directions
+    dim = {"sphere": 3, "cylinder": 2, "slab": 1}[shape.replace("hollow-", "")]
+    rho = np.asarray(result.rho, dtype=float)
+    prof = result.profiles
+    times = np.asarray(result.profile_time_s, dtype=float) / 3600.0
+    unit = params.material.stress_unit
+    margin = {lim: np.empty(len(times)) for lim in LIMITS}
+    depth = np.empty(len(times))
+    for i in range(len(times)):
+        lam = np.array([prof[f"stretch_{d}"][i] for d in dirs], dtype=float)
+        depth[i] = layer_depth(rho, np.prod(lam, axis=0), dim)
+        sigma = 0.0 if times[i] == 0.0 else float(prof[f"sigma_{dirs[0]}_Pa"][i][-1]) / unit
+        m = local_margins(lam[:, -1], sigma, depth[i], c, along)
+        for lim in LIMITS:
+            margin[lim][i] = m[lim]
+    return LocalRule(time_h=times, margin=margin, depth=depth)
