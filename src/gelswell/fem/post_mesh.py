@@ -53,10 +53,9 @@ class MeshPost:
         self.phi_b.x.array[prob.bath_mu_dofs] = 1.0
         self.f_step_inflow = compat.form(ufl.action(prob.residual_solvent, self.phi_b))
         self.sigma_nn = self._normal_stress(u, p, c)
-        self.prob_u = u
         self.f_stress = compat.form(self.sigma_nn * wgt * ds)
         self.ratio = self._stretch_ratio(u)
-        self._lumping_setup(ds)
+        self._lumping_setup(u, ds)
         self._points_setup()
         self._fields_setup(u, mu, p, c)
         self.coord = None
@@ -87,7 +86,7 @@ class MeshPost:
         lam_min2 = ufl.max_value(I1s / 2 - ufl.sqrt(disc), 1e-12)
         return self.geom.J(u) / Js / ufl.sqrt(lam_min2)
 
-    def _lumping_setup(self, ds) -> None:
+    def _lumping_setup(self, u, ds) -> None:
         self.V1 = compat.scalar_space(self.prob.msh, 1)
         q = ufl.TestFunction(self.V1)
         self.f_lump_num = compat.form(self.sigma_nn * q * ds)
@@ -96,8 +95,8 @@ class MeshPost:
         self.b_ratio = compat.create_vector(self.f_lump_ratio)
         # the bath face's state for the local rule (face_states): its surface invariants
         # and J, lumped like the ratio
-        I1s, Js = self.geom.surface_invariants(self.prob_u)
-        self.f_lump_face = [compat.form(e * q * ds) for e in (I1s, Js, self.geom.J(self.prob_u))]
+        I1s, Js = self.geom.surface_invariants(u)
+        self.f_lump_face = [compat.form(e * q * ds) for e in (I1s, Js, self.geom.J(u))]
         self.b_face = [compat.create_vector(f) for f in self.f_lump_face]
         f_area = compat.form(q * ds)
         den = compat.create_vector(f_area)
@@ -119,6 +118,15 @@ class MeshPost:
         compat.assemble_vector(b, f)
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+
+    def _lumped(self, b, f) -> np.ndarray:
+        """The bath form ``f`` (into ``b``) lumped onto the bath vertices,
+        int f phi_i dA / int phi_i dA (zero off the bath)."""
+        self._assemble(b, f)
+        vals = np.zeros(len(self.den))
+        on = self.den > 0
+        vals[on] = self._local(b)[on] / self.den[on]
+        return vals
 
     def _points_setup(self) -> None:
         """The bath vertex on each named axis (the owning rank keeps its dof)."""
@@ -181,11 +189,7 @@ class MeshPost:
 
     def surface_stress_vertices(self) -> np.ndarray:
         """sigma_nn (Pa) lumped onto this rank's P1 dofs (zero off the bath)."""
-        self._assemble(self.b_num, self.f_lump_num)
-        vals = np.zeros(len(self.den))
-        on = self.den > 0
-        vals[on] = self._local(self.b_num)[on] / self.den[on]
-        return vals * self.unit
+        return self._lumped(self.b_num, self.f_lump_num) * self.unit
 
     def extreme_stress(self, tau: float) -> float:
         """The bath's normal stress of largest magnitude now (Pa); remembers where and when
@@ -207,10 +211,7 @@ class MeshPost:
         """The largest surface stretch ratio over the bath now (lumped onto its vertices like
         the normal stress); remembers where it is (:attr:`ratio_now`) and the largest over
         the run (:attr:`ratio_max`)."""
-        self._assemble(self.b_ratio, self.f_lump_ratio)
-        vals = np.zeros(len(self.den))
-        on = self.den > 0
-        vals[on] = self._local(self.b_ratio)[on] / self.den[on]
+        vals = self._lumped(self.b_ratio, self.f_lump_ratio)
         own = self.on_bath
         if len(own):
             k = own[np.argmax(vals[own])]
@@ -222,13 +223,6 @@ class MeshPost:
         if value > self.ratio_max["value"]:
             self.ratio_max = {"value": value, "at": at, "time_tau": tau}
         return value
-
-    def _lumped(self, b, f) -> np.ndarray:
-        self._assemble(b, f)
-        vals = np.zeros(len(self.den))
-        on = self.den > 0
-        vals[on] = self._local(b)[on] / self.den[on]
-        return vals
 
     def face_states(self, count: int) -> list:
         """The ``count`` bath vertices of largest surface stretch ratio over all ranks (the

@@ -482,6 +482,17 @@ class Discretisation:
         return D
 
 
+def undrained_penalty(t: Tangent, c: cl.Coefficients) -> float:
+    """The penalty of the undrained constraint in the state ``t`` (:data:`PENALTY`)."""
+    return PENALTY * max(float(np.max(np.abs(t.d))) / c.n, PENALTY_FLOOR)
+
+
+def penalised(K, Bc, lumped, penalty: float):
+    """``K`` with the undrained constraint ``Bc`` imposed by ``penalty`` on the multipliers'
+    equations (``lumped``: their lumped mass, :meth:`Discretisation.lumped`)."""
+    return K + penalty * Bc.T @ (Bc / lumped[:, None])
+
+
 def smallest(K, M, Z=None) -> float:
     """The smallest eigenvalue of ``K x = m M x`` (on the null space ``Z`` of a constraint)."""
     if Z is not None:
@@ -567,17 +578,15 @@ def half_space_margins(face, sigma_n: float, c: cl.Coefficients, k: float,
     out = {"drained": math.inf, "undrained": math.inf}
     orders = ((la, lb),) if (along == "a" or abs(la - lb) <= 1e-9 * max(la, lb)) \
         else ((la, lb), (lb, la))
-    for along, across in orders:
-        lf = np.array([lam_n, along, across])
+    for l_wave, l_across in orders:
+        lf = np.array([lam_n, l_wave, l_across])
         lam = np.repeat(lf[:, None], disc.R.size, axis=1)
         t = tangent(lam, c, sigma=np.full(disc.R.size, float(sigma_n)))
         K, M = disc.matrices(m, t, lf, cm)
         K = K / c.n
         out["drained"] = min(out["drained"], smallest(K, M))
-        penalty = PENALTY * max(float(np.max(np.abs(t.d))) / c.n, PENALTY_FLOOR)
-        Bc = disc.constraint(m, lam)
-        out["undrained"] = min(out["undrained"],
-                               smallest(K + penalty * Bc.T @ (Bc / hs["lumped"][:, None]), M))
+        Kc = penalised(K, disc.constraint(m, lam), hs["lumped"], undrained_penalty(t, c))
+        out["undrained"] = min(out["undrained"], smallest(Kc, M))
     return out
 
 

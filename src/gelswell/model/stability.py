@@ -91,7 +91,8 @@ def describe(rep: dict, covered: bool = False, least_margin: float | None = None
     def span(ws):
         return ", ".join(f"{a:.3g}-{'end' if b is None else f'{b:.3g}'} h" for a, b in ws)
 
-    words = (f"the surface stretch ratio exceeds the creasing threshold "
+    crease = "the bare surface's creasing threshold" if covered else "the creasing threshold"
+    words = (f"the surface stretch ratio exceeds {crease} "
              f"{rep['crease_threshold']:g} over {span(rep['crease_windows_h'])} "
              f"(largest {rep['max_surface_stretch_ratio']:.3g} at "
              f"{rep['time_of_max_h']:.3g} h)")
@@ -103,9 +104,7 @@ def describe(rep: dict, covered: bool = False, least_margin: float | None = None
                 f"margin {least_margin:.3g})" if least_margin is not None and least_margin >= 0
                 else "whether the membrane holds it is what the run's rule (a mesh run) or "
                 "gelswell stability (a 1-D run) tells")
-        return (words.replace("the creasing threshold", "the bare surface's creasing "
-                              "threshold", 1)
-                + f": those are a bare surface's thresholds; {held} (docs/stability.md).")
+        return words + f": those are a bare surface's thresholds; {held} (docs/stability.md)."
     return words + ": a real 2-D or 3-D gel's surface creases there; this symmetric solution " \
         "does not (docs/stability.md)."
 

@@ -21,15 +21,15 @@ from gelswell.model import constitutive as cl
 from gelswell.model.linear_stability import (
     LIMITS,
     MODE_NAMES,
-    PENALTY,
-    PENALTY_FLOOR,
     Discretisation,
     check_mode,
     default_modes,
     graded_grid,
     mode,
+    penalised,
     smallest,
     tangent,
+    undrained_penalty,
     wavenumber,
 )
 
@@ -194,9 +194,9 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
     ``elements`` quadratic elements on a grid graded towards the bath face, its outer element
     ``h_bath`` (default: a twentieth of the shortest mode's wavelength / (2 pi), and no
     larger than the run's own outermost cell).  The undrained constraint is imposed by a
-    penalty on the multiplier's equations (:data:`PENALTY`; its margins are within 2e-5 of
-    the exact elimination, ``exact=True``, which takes the constraint's null space and is
-    slower; tests/test_linear_stability.py)."""
+    penalty on the multiplier's equations (``linear_stability.PENALTY``; its margins are
+    within 2e-5 of the exact elimination, ``exact=True``, which takes the constraint's null
+    space and is slower; tests/test_linear_stability.py)."""
     from gelswell.model import shapes
     from gelswell.results import SwellingResult
     if not isinstance(result, SwellingResult):
@@ -234,7 +234,7 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
             sigma[:] = 0.0      # the stress-free start (a t = 0 profile may hold the bath's
             #                     new potential at the face already)
         t = tangent(lam, c, sigma=sigma)
-        penalty = PENALTY * max(float(np.max(np.abs(t.d))) / c.n, PENALTY_FLOOR)
+        penalty = undrained_penalty(t, c)
         face = np.array([at[d][-1] for d in dirs], dtype=float)
         ratio[i] = face[0] / min(face[1], face[2])
         in_plane[i] = face[1], face[2]
@@ -247,9 +247,8 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
                 elif exact:
                     margin[lim][i, j] = smallest(K, M, sla.null_space(disc.constraint(m, lam)))
                 else:
-                    Bc = disc.constraint(m, lam)
                     margin[lim][i, j] = smallest(
-                        K + penalty * Bc.T @ (Bc / lumped[:, None]), M)
+                        penalised(K, disc.constraint(m, lam), lumped, penalty), M)
     return StabilityAnalysis(shape=shape, mode_name=MODE_NAMES[shape], time_h=times,
                              modes=modes, margin=margin, surface_ratio=ratio,
                              in_plane=in_plane, a_m=params.geometry.a, elements=elements,
@@ -287,7 +286,6 @@ def local_rule(result, along: str = "both") -> LocalRule:
     c = cl.Coefficients.from_parameters(params)
     desc = shapes.shape(shape, params.material.J0 ** (1.0 / 3.0), params.geometry.inner_radius)
     dirs = desc.directions
-    dim = {"sphere": 3, "cylinder": 2, "slab": 1}[shape.replace("hollow-", "")]
     rho = np.asarray(result.rho, dtype=float)
     prof = result.profiles
     times = np.asarray(result.profile_time_s, dtype=float) / 3600.0
@@ -296,7 +294,7 @@ def local_rule(result, along: str = "both") -> LocalRule:
     depth = np.empty(len(times))
     for i in range(len(times)):
         lam = np.array([prof[f"stretch_{d}"][i] for d in dirs], dtype=float)
-        depth[i] = layer_depth(rho, np.prod(lam, axis=0), dim)
+        depth[i] = layer_depth(rho, np.prod(lam, axis=0), desc.dim)
         sigma = 0.0 if times[i] == 0.0 else float(prof[f"sigma_{dirs[0]}_Pa"][i][-1]) / unit
         m = local_margins(lam[:, -1], sigma, depth[i], c, along)
         for lim in LIMITS:
