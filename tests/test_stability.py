@@ -122,9 +122,6 @@ AXI = ["--set", "geometry.shape=axisymmetric", "--set",
 @pytest.mark.parametrize("values,words", [
     # bare: the creasing threshold
     (["--preset", "free"], "stretch ratio 5.85, beyond the creasing threshold 2.4"),
-    # under the paper's membrane: stable by its local rule, but no mesh resolves the jump
-    (["--preset", "membrane-2.24MPa", "--set", "material.J0=1.6"],
-     "stretch ratio 3.12; under the membrane it is stable (local margin 1)"),
     # the rule of a covered bath: a 1 Pa membrane does not hold the surface
     (["--preset", "free", "--set", "membrane.law=paper", "--set", "membrane.G_m=1"],
      "stretch ratio 5.85, unstable under the membrane (local margin -0.97"),
@@ -133,10 +130,10 @@ AXI = ["--set", "geometry.shape=axisymmetric", "--set",
      "stretch ratio 5.76, beyond the creasing threshold 2.4"),
 ])
 def test_a_jump_beyond_the_threshold_is_refused_up_front(tmp_path, capsys, values, words):
-    """A mesh run whose bath jumps beyond 2.4 (the exact t = 0+ ratio) is refused before any
-    computation, with its reason: a bare surface creases; a membrane-covered one is
-    unstable by its local rule, or stable but beyond what a mesh resolves at its first
-    step."""
+    """A mesh run whose bath jumps beyond 2.4 (the exact t = 0+ ratio) into an unstable
+    surface is refused before any computation, with its reason: a bare surface creases; a
+    membrane-covered one is unstable by its local rule.  (One that its rule calls stable
+    runs: the next tests.)"""
     rc, _, err = run_cli(["run", *values, "--out", tmp_path / "r", *AXI], capsys)
     assert rc == 2
     assert words in one_sentence(err)
@@ -153,23 +150,35 @@ def test_the_surface_rule_is_a_mesh_option(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_the_paper_bead_runs_on_a_mesh_under_its_membrane_rule(tmp_path, capsys):
-    """The paper's 2.24 MPa bead from J0 = 1.02 with its bath ramped over tau_r = 0.01 on the
-    coarse axisymmetric mesh: its surface ratio passes the bare creasing threshold, but the
-    membrane-covered bath's local rule finds it stable, so it runs to 20 h with the default
-    numerics.on_instability = stop; surface_rule = crease stops it where r passes 2.4."""
-    ramp = ["--set", "numerics.bath_ramp=0.01", "--quiet"]
-    rc, out, _ = run_cli(["run", "--preset", "membrane-2.24MPa", *ramp, "--out",
-                          tmp_path / "r", *AXI], capsys)
+def test_the_paper_bead_runs_on_a_mesh_by_default(tmp_path, capsys):
+    """The paper's 2.24 MPa bead from J0 = 1.02, jump and all, on the coarse axisymmetric
+    mesh with the default numerics: its surface ratio passes the bare creasing threshold,
+    but the membrane-covered bath's local rule finds it stable, and it runs to 20 h.  It
+    follows the 1-D sphere (an independent discretisation) within the coarse mesh's
+    error, 1.4e-2 at 0.05 h (docs/meshes.md), and within 1e-4 at 20 h.  With surface_rule =
+    crease the same jump is refused up front, and with a ramp that run stops (exit 3) where
+    its surface ratio passes 2.4."""
+    rc, _, _ = run_cli(["run", "--preset", "membrane-2.24MPa", "--quiet", "--out",
+                        tmp_path / "r", *AXI], capsys)
     assert rc == 0
     s = SwellingResult.load(tmp_path / "r")
     assert s.complete and s.stats["surface_stretch_ratio_max"]["value"] > 2.4
     least = s.stats["surface_margin_min"]
     assert least["value"] > 0.5 and least["limit"] in ("drained", "undrained")
-    assert abs(s.final_stretch - s.equilibrium_stretch) < 2e-2
-    rc, _, err = run_cli(["run", "--preset", "membrane-2.24MPa", *ramp, "--set",
-                          "numerics.surface_rule=crease", "--out", tmp_path / "c", *AXI],
-                         capsys)
+    ref = gelswell.simulate(gelswell.preset("membrane-2.24MPa"), hours=20)
+    t = s.time_s / 3600.0
+    late = t >= 0.05
+    gap = np.abs(s.series["stretch"][late]
+                 - np.interp(t[late], ref.time_s / 3600.0, ref.series["stretch"]))
+    assert gap.max() < 2e-2
+    assert abs(s.series["stretch"][-1] - ref.series["stretch"][-1]) < 1e-4
+    crease = ["--set", "numerics.surface_rule=crease"]
+    rc, _, err = run_cli(["run", "--preset", "membrane-2.24MPa", *crease, "--out",
+                          tmp_path / "c", *AXI], capsys)
+    assert rc == 2 and "beyond the creasing threshold 2.4" in one_sentence(err)
+    rc, _, err = run_cli(["run", "--preset", "membrane-2.24MPa", *crease, "--set",
+                          "numerics.bath_ramp=0.01", "--quiet", "--out", tmp_path / "d",
+                          *AXI], capsys)
     assert rc == 3 and "beyond the creasing threshold 2.4" in one_sentence(err)
 
 

@@ -55,43 +55,34 @@ MIN_FIRST_STEP = 1e-100
 
 
 
-#: a mesh run's jump at t = 0+ whose surface layer swells at once beyond this stretch ratio
-#: has no solution of its first step on the committed meshes (docs/meshes.md, measured:
-#: the 2.24 MPa gel from J0 = 1.02 (5.76) and 1.6 (3.12) fail, from J0 = 2 (2.31) runs)
-JUMP_RATIO_MESHES_RESOLVE = 2.4
 
 
 def _check_jump(params: Parameters) -> None:
     """A mesh run whose bath potential jumps at t = 0+ is refused when its surface layer
-    swells at once beyond :data:`JUMP_RATIO_MESHES_RESOLVE` (equilibrium.jump_surface_ratio,
-    exact at t = 0+), with the reason: a bare bath is unstable there (the creasing
-    threshold); a membrane-covered one is unstable if its local margin at t = 0+ is negative
-    (the layer of zero depth, held in plane at l0 under the membrane's pressure at l0),
-    and otherwise stable but beyond what a mesh resolves at its first step.  With a ramp
+    swells at once beyond the creasing threshold (equilibrium.jump_surface_ratio, exact at
+    t = 0+) and the physics says it is unstable there: a bare bath (the creasing
+    threshold), or a membrane-covered one whose local margin at t = 0+ is negative (the
+    layer of zero depth, held in plane at l0 under the membrane's pressure at l0).  A
+    membrane-covered bath that is stable by its rule runs (the paper's beads).  With a ramp
     (numerics.bath_ramp) the run watches its own surface instead (docs/stability.md)."""
     if not params.geometry.on_mesh or params.numerics.bath_ramp > 0:
         return
     r0 = equilibrium.jump_surface_ratio(params)
-    if r0 <= max(stability.CREASE_RATIO, JUMP_RATIO_MESHES_RESOLVE):
+    if r0 <= stability.CREASE_RATIO:
         return
     covered = params.membrane.present and params.numerics.surface_rule == "auto"
     margin, limit = equilibrium.jump_surface_margin(params) if covered else (None, None)
-    start = (f"geometry.shape = {params.geometry.shape!r} is refused for these parameters: "
-             "just after immersion the surface layer, held in plane by the dry core, swells "
-             f"to the stretch ratio {r0:.3g}")
     if covered and margin >= 0.0:
-        raise ParameterError(
-            start + f"; under the membrane it is stable (local margin {margin:.3g}), but no "
-            "mesh resolves so abrupt a jump (its first step has no solution; docs/meshes.md): "
-            "ramp the bath (numerics.bath_ramp = 0.01 runs the paper's beads), start "
-            "preswollen (larger material.J0) or use a 1-D shape.")
+        return
     why = (f"unstable under the membrane (local margin {margin:.3g}, {limit} limit)"
            if covered else f"beyond the creasing threshold {stability.CREASE_RATIO:g}, where "
            "the surface creases")
     raise ParameterError(
-        start + f", {why}, and the symmetric solution is not the physical one; start "
-        "preswollen (larger material.J0), ramp the bath (numerics.bath_ramp, and the run "
-        "stops if its surface turns unstable) or use a 1-D shape (docs/stability.md).")
+        f"geometry.shape = {params.geometry.shape!r} is refused for these parameters: just "
+        "after immersion the surface layer, held in plane by the dry core, swells to the "
+        f"stretch ratio {r0:.3g}, {why}, and the symmetric solution is not the physical one; "
+        "start preswollen (larger material.J0), ramp the bath (numerics.bath_ramp, and the "
+        "run stops if its surface turns unstable) or use a 1-D shape (docs/stability.md).")
 
 
 def check_run(params: Parameters, solver: str, tau_end: float, seconds_per_tau: float) -> None:
@@ -161,6 +152,10 @@ def _check_unused(params: Parameters, solver: str) -> None:
                 f"numerics.{key} = {getattr(num, key)!r} applies to mesh runs, which stop "
                 "where their surface turns unstable; a 1-D run never stops for it and "
                 "reports its windows above the thresholds (docs/stability.md).")
+    if not params.geometry.on_mesh and num.pressure != Numerics().pressure:
+        raise ParameterError(
+            f"numerics.pressure = {num.pressure!r} applies to mesh runs: a 1-D run's pore "
+            "pressure is always pointwise, p = mu - mu_mix(J) (docs/meshes.md).")
 
 
 def _out_bytes(params: Parameters, solver: str) -> int:

@@ -282,6 +282,18 @@ def owned_cells(msh) -> np.ndarray:
 
 
 # -------------------------------------------------------------------- output ----
+def entity_diameters(msh, dim: int, entities) -> np.ndarray:
+    """The largest vertex distance of each entity (``mesh.h``: a function of dolfinx.cpp in
+    0.5, a method of the Mesh in 0.9)."""
+    entities = np.asarray(entities, dtype=np.int32)
+    if hasattr(msh, "h"):
+        return np.asarray(msh.h(dim, entities))
+    from dolfinx.cpp.mesh import h
+    msh.topology.create_connectivity(dim, 0)
+    cpp = getattr(msh, "_cpp_object", None) or getattr(msh, "_mesh", msh)
+    return np.asarray(h(cpp, dim, entities))
+
+
 def xdmf_file(comm, path: str):
     """An XDMF file opened for writing (write_mesh, then write_function of P1 functions)."""
     return io.XDMFFile(comm, path, "w")
@@ -325,3 +337,47 @@ def apply_lifting(b: PETSc.Vec, forms, bcs, x0, alpha: float) -> None:
 def set_bc(b: PETSc.Vec, bcs, x0: PETSc.Vec | None = None, alpha: float = 1.0) -> None:
     """b = alpha (g - x0) at the Dirichlet dofs (b = g without ``x0``)."""
     _fem_petsc.set_bc(b, bcs, x0, alpha)
+
+
+# ------------------------------------------------------------------ the SNES's lag ----
+_PETSC_LIB = None
+
+
+def _petsc_lib():
+    """The PETSc library petsc4py loaded into this process (for the calls petsc4py lacks)."""
+    global _PETSC_LIB
+    if _PETSC_LIB is None:
+        import ctypes
+        with open("/proc/self/maps") as maps:
+            paths = sorted({line.split()[-1] for line in maps
+                            if "/libpetsc" in line and ".so" in line})
+        _PETSC_LIB = ctypes.CDLL(paths[0])
+    return _PETSC_LIB
+
+
+def _petsc_int():
+    import ctypes
+    return ctypes.c_int64 if np.dtype(PETSc.IntType).itemsize == 8 else ctypes.c_int32
+
+
+def lag_preconditioner(snes) -> int:
+    """The SNES's preconditioner lag (SNESGetLagPreconditioner; petsc4py 3.18 and 3.22 have
+    no binding for it)."""
+    if hasattr(snes, "getLagPreconditioner"):
+        return int(snes.getLagPreconditioner())
+    import ctypes
+    value = _petsc_int()(0)
+    _petsc_lib().SNESGetLagPreconditioner(ctypes.c_void_p(snes.handle), ctypes.byref(value))
+    return int(value.value)
+
+
+def set_lag_preconditioner(snes, lag: int) -> None:
+    """SNESSetLagPreconditioner (see :func:`lag_preconditioner`)."""
+    if hasattr(snes, "setLagPreconditioner"):
+        snes.setLagPreconditioner(lag)
+        return
+    import ctypes
+    err = _petsc_lib().SNESSetLagPreconditioner(ctypes.c_void_p(snes.handle),
+                                                _petsc_int()(int(lag)))
+    if err:
+        raise PETSc.Error(err)

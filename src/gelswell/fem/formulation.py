@@ -67,7 +67,11 @@ class Radial:
     def space(self, msh, num):
         return compat.mixed_space(msh, num.degree_u, num.degree_mu)
 
-    def stress(self, fields, tests, F, J, c, wgt, dx):
+    def pressure(self, params) -> str:
+        """A 1-D run's pore pressure is pointwise, p = mu - mu_mix(J)."""
+        return "pointwise"
+
+    def stress(self, fields, tests, F, J, c, wgt, dx, pressure: str):
         """(nominal stress, the extra residual of a pore-pressure field or None)."""
         return cl.nominal_stress(F, fields[1], c), None
 
@@ -161,16 +165,37 @@ class Mesh:
         # (u, mu, p): the pore pressure p a field of its own (section 4.1)
         return compat.vector_mixed_space(msh, num.degree_u, num.degree_mu, n_scalars=2)
 
-    def stress(self, fields, tests, F, J, c, wgt, dx):
-        """Near the dry state the gel is almost incompressible (the mixing energy's bulk
-        stiffness is ~1e4 times the shear modulus n), and the pointwise
-        p = mu - mu_mix(det F) of a displacement formulation locks; p is a P1 field and
-        p = mu - mu_mix(J) holds weakly (the Taylor-Hood pair of incompressible
-        elasticity)."""
+    #: numerics.pressure = auto: mixed where the mixing's stiffness dmu_mix/dJ at J0 exceeds
+    #: this many times the shear modulus n (docs/meshes.md, "The pore pressure")
+    MIXED_STIFFNESS_RATIO = 50.0
+
+    def pressure(self, params) -> str:
+        """``mixed`` or ``pointwise``: ``numerics.pressure``, or for ``auto`` mixed where the
+        start is near dry (the mixing's stiffness above :data:`MIXED_STIFFNESS_RATIO` n at J0)
+        and pointwise else."""
+        choice = params.numerics.pressure
+        if choice != "auto":
+            return choice
+        c = cl.Coefficients.from_parameters(params)
+        K = float(cl.dmu_mix_dJ(params.material.J0, c))
+        return "mixed" if K > self.MIXED_STIFFNESS_RATIO * c.n else "pointwise"
+
+    def stress(self, fields, tests, F, J, c, wgt, dx, pressure: str):
+        """The stress with the pore pressure ``pressure``; the P1 field p is p = mu - mu_mix(J)
+        weakly in both.  ``mixed``: the stress takes the field p (the Taylor-Hood pair of
+        incompressible elasticity).  Near the dry state the gel is almost incompressible
+        (the mixing's stiffness is up to 1e5 times the shear modulus n) and the pointwise
+        pressure of a displacement formulation locks: the paper's beads from J0 = 1.02 have
+        no first step.  ``pointwise``: the stress takes p = mu - mu_mix(det F) at every
+        quadrature point and the field p is only its projection, an output.  A preswollen
+        gel's bare bath needs it: there the mixed pair's one-cell swollen layer turns
+        unstable at the mesh's own wavelength (Newton stalls at tau ~ 1e-4 for J0 = 5 to 10,
+        docs/meshes.md)."""
         mu, p, r = fields[1], fields[2], tests[2]
         FinvT = ufl.inv(F).T
-        s = c.network.nominal(F, c) - p * J * FinvT
-        return s, (p - cl.pore_pressure(J, mu, c)) * r * wgt * dx
+        pore = cl.pore_pressure(J, mu, c)
+        s = c.network.nominal(F, c) - (p if pressure == "mixed" else pore) * J * FinvT
+        return s, (p - pore) * r * wgt * dx
 
     def membrane(self, geom, c, u, v, w, w_test, ds_bath):
         """The variation of the surface energy."""
@@ -239,7 +264,19 @@ class Mesh:
                 "membrane has no homogeneous final state.")
 
     def first_step(self, stepper) -> float:
-        return float(stepper.num.first_step)
+        """The first step of an adaptive run from the jump at t = 0+ (no
+        ``numerics.bath_ramp``): ``numerics.first_step``, but at least the bath cell's size
+        squared (tau units; at most 1e-3 of the end time), as on a 1-D mesh
+        (:meth:`Radial.first_step`).  A shorter first step swells a layer thinner than the
+        bath cell: for a near-dry gel the discrete step then has no solution with J > 1,
+        and Newton fails at the first step (the paper's beads on every committed sphere
+        mesh, docs/meshes.md)."""
+        num = stepper.num
+        fs = float(num.first_step)
+        if not stepper.adaptive or num.bath_ramp > 0:
+            return fs
+        h = stepper.post.bath_cell()
+        return max(fs, min(h * h, 1e-3 * stepper.tau_end))
 
     #: boundaries that hold the gel at its prepared stretch (not symmetry planes)
     HOLDING = ("substrate", "held_x", "held_y", "held_z")

@@ -16,11 +16,13 @@ from __future__ import annotations
 import numpy as np
 import ufl
 from dolfinx import fem
+from mpi4py import MPI
 from petsc4py import PETSc
 
 from gelswell.fem import compat
 from gelswell.model import constitutive as cl
 from gelswell.model.parameters import Parameters
+from gelswell.mpi import allreduce
 
 #: a coordinate below this counts as zero (a vertex on an axis)
 ON_AXIS = 1e-9
@@ -52,7 +54,10 @@ class MeshPost:
         self.phi_b = fem.Function(prob.W)
         self.phi_b.x.array[prob.bath_mu_dofs] = 1.0
         self.f_step_inflow = compat.form(ufl.action(prob.residual_solvent, self.phi_b))
-        self.sigma_nn = self._normal_stress(u, p, c)
+        # the pressure the mechanics takes (formulation.Mesh.stress): the field, or pointwise
+        p_stress = (p if prob.form.pressure(params) == "mixed"
+                    else cl.pore_pressure(geom.J(u), mu, c))
+        self.sigma_nn = self._normal_stress(u, p_stress, c)
         self.f_stress = compat.form(self.sigma_nn * wgt * ds)
         self.ratio = self._stretch_ratio(u)
         self._lumping_setup(u, ds)
@@ -71,7 +76,7 @@ class MeshPost:
 
     # ---- setup ----
     def _normal_stress(self, u, p, c):
-        """n . sigma n with sigma = sigma' - p I, p the pore-pressure field."""
+        """n . sigma n with sigma = sigma' - p I, p the pore pressure of the stress."""
         F = self.geom.F(u)
         sigma = cl.effective_stress(F, c) - p * ufl.Identity(3)
         n = self.geom.current_normal(u)
@@ -243,13 +248,21 @@ class MeshPost:
         every = [x for part in self.comm.allgather(local) for x in part]
         return sorted(every, key=lambda x: -x[0])[:count]
 
+    def bath_cell(self) -> float:
+        """The size of the mesh's cells at the bath: the shortest bath facet's largest vertex
+        distance (dry, units of a; the same on every rank)."""
+        prob = self.prob
+        fdim = prob.msh.topology.dim - 1
+        facets = prob.facet_tags.find(prob.tag["bath"])
+        facets = facets[facets < prob.msh.topology.index_map(fdim).size_local]
+        local = float(compat.entity_diameters(prob.msh, fdim, facets).min()) if facets.size \
+            else np.inf
+        return allreduce(self.comm, local, MPI.MIN)
+
     def layer_depth(self) -> float:
         """The depth (units of a) of the swollen surface layer: the excess swelling over the
         core's per bath area over the bath's mean excess, (int J dV - J_core V) /
         (A (J_bath - J_core)), J_core the least vertex J (inf for a homogeneous gel)."""
-        from mpi4py import MPI
-
-        from gelswell.mpi import allreduce
         self._assemble(self.b_J, self.f_lump_J)
         Jv = self._local(self.b_J) / self.vol
         n_own = self.V1.dofmap.index_map.size_local

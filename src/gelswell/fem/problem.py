@@ -109,7 +109,7 @@ def build(msh, params: Parameters, facet_tags, tag: dict) -> MixedProblem:
     J, J_n = ufl.det(F), ufl.det(F_n)
 
     # mechanics, docs/model.md section 4 (nominal stress of section 3, tensor form)
-    s, R_pres = form.stress(fields, tests, F, J, c, wgt, dx)
+    s, R_pres = form.stress(fields, tests, F, J, c, wgt, dx, form.pressure(params))
     R_mech = ufl.inner(s, geom.dF(v)) * wgt * dx
     if c.law != "none":   # the membrane (section 5)
         R_mech += form.membrane(geom, c, u, v, w, w_test, ds(tag["bath"]))

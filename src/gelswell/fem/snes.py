@@ -256,7 +256,7 @@ SERIAL_1D_OPTIONS = {"pc_factor_mat_solver_type": "petsc", "pc_factor_mat_orderi
 
 #: meshes: the factorisation (most of a 3-D Newton iteration) is reused for 3 iterations,
 #: across steps; GMRES with the exact Jacobian keeps Newton's convergence (docs/meshes.md)
-MESH_OPTIONS = {"ksp_type": "gmres", "snes_lag_preconditioner": "3",
+MESH_OPTIONS = {"ksp_type": "gmres", "ksp_max_it": "50", "snes_lag_preconditioner": "3",
                 "snes_lag_preconditioner_persists": "true"}
 
 
@@ -418,16 +418,36 @@ def create_snes(prob, bcs, comm, numerics, petsc_options: dict | None, parts=Non
     return Snes(snes, guard, restore, solver)
 
 
+def _count_linear(snes, counts: dict | None) -> None:
+    if counts is not None:
+        counts["linear_iterations"] = (counts.get("linear_iterations", 0)
+                                       + snes.getLinearSolveIterations())
+
+
 def snes_solve(snes, x, w, bcs, comm, counts: dict | None = None):
     """One SNES solve from ``x``; (converged, reason, iterations).  The linear (Krylov)
     iterations are added to ``counts["linear_iterations"]``."""
     compat.set_bc(x, bcs)
     x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+    lag = compat.lag_preconditioner(snes)
+    x0 = x.copy() if lag != 1 else None
     snes.solve(None, x)
-    if counts is not None:
-        counts["linear_iterations"] = (counts.get("linear_iterations", 0)
-                                       + snes.getLinearSolveIterations())
+    _count_linear(snes, counts)
     reason = snes.getConvergedReason()
+    if reason == PETSc.SNES.ConvergedReason.DIVERGED_LINEAR_SOLVE and x0 is not None:
+        # A lagged factorisation (MESH_OPTIONS) is of an earlier state: across a jump it
+        # may no longer precondition the Krylov solve at all.  The solve is retried from
+        # the same start with the factorisation rebuilt at every iteration.
+        if counts is not None:
+            counts["refactored_solves"] = counts.get("refactored_solves", 0) + 1
+        x0.copy(x)
+        compat.set_lag_preconditioner(snes, 1)
+        try:
+            snes.solve(None, x)
+        finally:
+            compat.set_lag_preconditioner(snes, lag)
+        _count_linear(snes, counts)
+        reason = snes.getConvergedReason()
     ok = reason > 0 and np.isfinite(snes.getFunctionNorm())
     if ok:
         w.x.scatter_forward()

@@ -342,7 +342,7 @@ def _run(params: Parameters, tau_end: float, seconds_per_tau: float, out_dir, co
                          petsc_options=petsc_options)
     num = params.numerics
     grid = None if stepper.adaptive else time_grid(tau_end, num.n_steps, num.first_step)
-    outputs = profile_times(tau_end, grid, num.first_step, num.n_profiles, profile_tau)
+    outputs = profile_times(tau_end, grid, stepper.first_step, num.n_profiles, profile_tau)
     schedule = Schedule(float(tau_end), outputs, num.theta, num.n_startup, num.max_cutbacks,
                         grid=grid, first_step=stepper.first_step, tol=num.time_tol,
                         max_step_ratio=num.max_step_ratio, damp_ringing=True)

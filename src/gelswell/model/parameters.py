@@ -213,6 +213,10 @@ class Numerics:
     surface_rule: str = "auto"    # meshes: "auto": a bare bath by the creasing ratio 2.4, a
     #                              membrane-covered one by its local linear rule; "crease": the
     #                              ratio 2.4 on every bath (docs/stability.md)
+    pressure: str = "auto"        # meshes: the pore pressure "mixed" (a P1 field, p = mu -
+    #                              mu_mix(J) weakly), "pointwise" (p = mu - mu_mix(J) in the
+    #                              stress) or "auto": mixed for a near-dry start (the mixing's
+    #                              stiffness above 50 n at J0), pointwise else (docs/meshes.md)
 
     def __post_init__(self) -> None:
         for name in ("n_elements", "degree_u", "degree_mu", "quadrature_degree", "n_steps",
@@ -278,6 +282,8 @@ _CHOICES = {
     "surface_rule": (("auto", "crease"), "choose 'auto' (a membrane-covered bath by its own "
                                          "local rule, a bare one by the creasing ratio) or "
                                          "'crease' (the creasing ratio on every bath)."),
+    "pressure": (("auto", "mixed", "pointwise"), "choose 'auto', 'mixed' or 'pointwise' "
+                                                 "(docs/meshes.md)."),
 }
 
 
