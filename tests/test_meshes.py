@@ -409,11 +409,14 @@ def test_the_augmentation_is_what_makes_the_free_gels_system_cheap():
     on the free gel at J0 = 15, where the displacement block alone is indefinite (the swollen
     layer's pore pressure): the same run, and at least a third fewer Krylov iterations (839
     against 1385 measured; docs/meshes.md: the plain split with the new, more exact
-    displacement solve does not converge at all); a negative beta is one sentence."""
+    displacement solve does not converge at all); a negative beta is one sentence.  The
+    split is of the mixed pressure's system (numerics.pressure = mixed; auto takes the
+    pointwise one at J0 = 15, whose system the split solves in 1423 iterations)."""
     from gelswell.api import end_tau
     from gelswell.fem.solver import solve
     p = preset("free").with_values({"material.J0": 15.0, "geometry.shape": "solid",
                                     "geometry.mesh": "sphere-octant-coarse",
+                                    "numerics.pressure": "mixed",
                                     "numerics.linear_solver": "iterative",
                                     "numerics.stepping": "geometric", "numerics.n_steps": 12})
     tau, spt = end_tau(p, hours=0.05)
