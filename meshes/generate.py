@@ -58,7 +58,8 @@ BOUNDARY_NAMES = ("bath", "axis", "symmetry_x", "symmetry_y", "symmetry_z", "hel
 COMMITTED = {
     "sphere-axisymmetric-coarse": ("sphere-axisymmetric", {"size": 0.12, "bath_size": 0.035}),
     "sphere-axisymmetric": ("sphere-axisymmetric", {"size": 0.06, "bath_size": 0.017}),
-    "sphere-axisymmetric-fine": ("sphere-axisymmetric", {"size": 0.03, "bath_size": 0.0085}),
+    "sphere-axisymmetric-fine": ("sphere-axisymmetric", {"size": 0.03, "bath_size": 0.004,
+                                                         "grade_width": 0.25}),
     "sphere-octant-coarse": ("sphere-octant", {"size": 0.525, "bath_size": 0.15}),
     "sphere-octant": ("sphere-octant", {"size": 0.21, "bath_size": 0.06}),
     "sphere-octant-fine": ("sphere-octant", {"size": 0.133, "bath_size": 0.038}),

@@ -292,6 +292,22 @@ def test_the_cube_octant_runs_from_the_j0_its_docs_give():
 
 
 #: the fixed-stress block preconditioner (fem/blockpc.py) with its defaults
+@pytest.mark.parametrize("shape,mesh,sphere", [
+    ("axisymmetric", "sphere-axisymmetric-coarse", True), ("solid", "sphere-octant-coarse", True),
+    ("axisymmetric", "spheroid-2-axisymmetric", False), ("solid", "cube-octant-coarse", False)])
+def test_a_spheres_mesh_is_told_from_other_shapes(shape, mesh, sphere):
+    """A membrane run on a sphere's mesh has the 1-D sphere's exact final state and no
+    warning that it has none (formulation.Mesh.annotate): its bath vertices lie on |X| = 1;
+    those of a spheroid and a cube do not."""
+    from mpi4py import MPI
+
+    from gelswell.fem.post_mesh import MeshPost
+    from gelswell.fem.problem import setup
+    p = _on(shape, mesh, "membrane-2.24MPa")
+    post = MeshPost(setup(MPI.COMM_WORLD, p), p, MPI.COMM_WORLD)
+    assert post.bath_is_unit_sphere() is sphere
+
+
 BLOCK = {"pc_type": "python", "pc_python_type": "gelswell.fem.blockpc.FixedStress"}
 
 

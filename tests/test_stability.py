@@ -95,6 +95,26 @@ def test_the_bonded_layer_stays_above():
     assert res.summary()["surface_stability"]["crease_windows_h"][0][1] is None
 
 
+@pytest.mark.parametrize("N_Omega,chi0", [(1e-3, 0.64), (1e-3, 0.2), (1e-2, 0.3),
+                                           (1e-2, 0.6), (None, None)])
+def test_the_bonded_layers_warning_is_the_analysis_verdict(N_Omega, chi0):
+    """The slab's warning that its swollen state creases comes from the drained short-wave
+    criterion of that state, so it agrees with the linear analysis of the run's last
+    stored profile (studies.stability.analyse, an independent discretisation of the layer,
+    its least margin over 30 modes): stable at N Omega = 1e-3, chi0 = 0.64 (J = 2.95, where a
+    fixed J = 2.5 warned), unstable at chi0 = 0.2 (J = 7.3), and at the paper's gel."""
+    from gelswell.studies.stability import analyse
+    values = {"geometry.shape": "slab", "numerics.n_profiles": 2}
+    if N_Omega is not None:
+        values.update({"material.N": N_Omega / 2.99e-29, "material.chi0": chi0,
+                       "material.chi1": 0.0})
+    res = gelswell.simulate(preset("free").with_values(values), hours=2000)
+    last = float(np.min(analyse(res).margin["drained"][-1]))
+    warned = any("unstable by the linear analysis" in w for w in res.warnings)
+    assert abs(last) > 0.05             # the cases are clear of the threshold
+    assert warned == (last < 0.0)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ["free", "membrane-2.24MPa"])
 def test_fem_and_fd_windows_agree(case):

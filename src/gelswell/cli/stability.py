@@ -92,10 +92,18 @@ def cmd_stability(args) -> int:
                          for k, (a, b) in enumerate(on["windows_h"]))
         when = "from the start (unstable at the first stored time)" if start else \
             f"{on['onset_h']:.3g} h"
-        edge = " (the shortest mode computed: the surface's own)" \
-            if on.get("mode_is_largest") else ""
+        if on.get("critical") == "short-wave":
+            face = ", ".join(("0+" if isinstance(a, str) else f"{a:.3g}") + "-"
+                             + ("end" if b is None else f"{b:.3g}")
+                             for a, b in on["short_wave_windows_h"]) or "none"
+            print(f"{lim}: unstable over {wins} h; onset {when}, critical: the bath face's "
+                  f"short-wave limit (the shortest mode computed, {an.mode_name} = "
+                  f"{on['mode']:g}, is the least stable; the face's local criterion is "
+                  f"unstable over {face} h, margin {on['short_wave_margin_at_onset']:.3g} at "
+                  "the onset)")
+            continue
         print(f"{lim}: unstable over {wins} h; onset {when}, critical {an.mode_name} = "
-              f"{on['mode']:g}{edge}, wavelength {_length(on['wavelength_dry_m'])} dry, "
+              f"{on['mode']:g}, wavelength {_length(on['wavelength_dry_m'])} dry, "
               f"{_length(on['wavelength_current_m'])} swollen")
     print("outputs: " + ", ".join(p.name for p in paths) + f" in {out}/")
     return 0

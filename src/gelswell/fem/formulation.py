@@ -257,7 +257,7 @@ class Mesh:
                 "homogeneous and gelswell has no exact one for it, so equilibrium_stretch is "
                 "null and the times to 90-99 % are measured against the run's last stretch; "
                 "the paper time scale is the sphere's.")
-        elif stepper.params.membrane.present:
+        elif stepper.params.membrane.present and not stepper.post.bath_is_unit_sphere():
             res.warnings.append(
                 "equilibrium_stretch (and the paper time scale) are those of the sphere of dry "
                 "radius geometry.a: exact for a sphere's mesh; a gel of another shape in a "

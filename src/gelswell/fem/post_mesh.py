@@ -259,6 +259,13 @@ class MeshPost:
             else np.inf
         return allreduce(self.comm, local, MPI.MIN)
 
+    def bath_is_unit_sphere(self, tol: float = 1e-6) -> bool:
+        """Whether every bath vertex lies on the unit sphere |X| = 1 (dry, units of a): a
+        sphere's mesh, whose exact final state in a membrane is the 1-D sphere's."""
+        X = self.V1.tabulate_dof_coordinates()[self.on_bath]
+        local = float(np.max(np.abs(np.linalg.norm(X, axis=1) - 1.0))) if len(X) else 0.0
+        return allreduce(self.comm, local, MPI.MAX) <= tol
+
     def layer_depth(self) -> float:
         """The depth (units of a) of the swollen surface layer: the excess swelling over the
         core's per bath area over the bath's mean excess, (int J dV - J_core V) /

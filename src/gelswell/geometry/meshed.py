@@ -123,7 +123,7 @@ class MeshShape:
         (:func:`gelswell.model.equilibrium.reference_shape`)."""
         return stretch**3
 
-    def warnings(self, final_J: float) -> list[str]:
+    def warnings(self, final_J: float, c=None) -> list[str]:
         return []
 
 

@@ -171,9 +171,9 @@ class RadialShape:
         """True normal stress on the bath face of outward stretch ``stretch`` (kT/Omega)."""
         return -self.desc.membrane_pressure(stretch, c)
 
-    def warnings(self, final_J: float) -> list[str]:
+    def warnings(self, final_J: float, c=None) -> list[str]:
         """What a user must know about the 1-D answer for this shape."""
-        return self.desc.warnings(final_J)
+        return self.desc.warnings(final_J, c)
 
 
 def shape_of(params):

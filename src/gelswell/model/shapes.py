@@ -134,8 +134,9 @@ class Shape1D:
         """d/d lam of the equilibrium residual in closed form, or None (complex step)."""
         return None
 
-    def warnings(self, final_J: float) -> list[str]:
-        """What a user must know about the 1-D answer for this shape (none by default)."""
+    def warnings(self, final_J: float, c=None) -> list[str]:
+        """What a user must know about the 1-D answer for this shape, ``c`` the laws'
+        coefficients (none by default)."""
         return []
 
 
@@ -212,10 +213,6 @@ class Cylinder(Shape1D):
         return membrane.energy_dl1(lam, self.l0, c)
 
 
-#: the lowest swelling ratio at which a bonded layer is reported to crease (docs/geometries.md)
-CREASE_SWELLING_RATIO = 2.5
-
-
 class Slab(Shape1D):
     """A layer bonded at Z = 0 to a rigid, impermeable substrate, bath at Z = 1:
     F = diag(l1, l0, l0), weight 1; sigma_zz = 0 everywhere."""
@@ -238,16 +235,25 @@ class Slab(Shape1D):
     def resolved(self, J, l2):
         return J / self.l0**2
 
-    def warnings(self, final_J: float) -> list[str]:
-        """A bonded layer swollen beyond about 2.5 (the literature's creasing thresholds of a
-        bonded layer lie between about 2.5 and 3.4, e.g. Kang and Huang 2010) creases in 2-D
-        and 3-D; the 1-D solution is the homogeneous branch."""
-        if final_J <= CREASE_SWELLING_RATIO:
+    def warnings(self, final_J: float, c=None) -> list[str]:
+        """A bonded layer whose swollen equilibrium state is unstable by the linear analysis
+        (docs/stability.md): the homogeneous layer, stretched l0 in plane and J / l0^2 across,
+        is unstable at short waves where the half-space in that state is
+        (:func:`gelswell.model.linear_stability.half_space_margins`, the drained limit: the
+        state is a drained equilibrium).  Its threshold depends on the material (Kang and
+        Huang's critical chi); a fixed J has none.  The 1-D solution is then the homogeneous
+        branch, and the layer creases or wrinkles in 2-D and 3-D."""
+        if c is None:
             return []
-        return [f"the bonded layer's equilibrium swelling ratio J = {final_J:.3g} exceeds the "
-                f"creasing threshold of a bonded layer (about {CREASE_SWELLING_RATIO:g}-3.4): "
-                "a real layer creases at its surface; this 1-D run gives the homogeneous "
-                "(uncreased) branch."]
+        from gelswell.model.linear_stability import half_space_margins
+        face = (final_J / self.l0**2, self.l0, self.l0)
+        margin = half_space_margins(face, 0.0, c, 1.0)["drained"]
+        if margin >= 0.0:
+            return []
+        return [f"the bonded layer's swollen equilibrium state (J = {final_J:.3g}) is unstable "
+                f"by the linear analysis (drained margin {margin:.3g}, docs/stability.md): a "
+                "real layer creases or wrinkles at its surface; this 1-D run gives the "
+                "homogeneous (uncreased) branch."]
 
 
 class Hollow:
@@ -384,4 +390,4 @@ def shape(name: str, l0: float = 1.0, inner: float = 0.0) -> Shape1D:
 
 
 __all__ = ["Shape1D", "Sphere", "Cylinder", "Slab", "Hollow", "HollowSphere", "HollowCylinder",
-           "SHAPES", "shape", "CREASE_SWELLING_RATIO"]
+           "SHAPES", "shape"]

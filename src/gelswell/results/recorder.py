@@ -101,4 +101,5 @@ class RunRecorder:
             profiles=profiles, solver=self.solver, time_scale=self.params.numerics.time_scale,
             seconds_per_tau=self.seconds_per_tau, equilibrium_stretch=self.equilibrium_stretch,
             parameters=self.params.to_dict(), complete=complete, message=message, stats=stats,
-            warnings=self.shape.warnings(self.shape.volume_ratio(self.equilibrium_stretch)))
+            warnings=self.shape.warnings(self.shape.volume_ratio(self.equilibrium_stretch),
+                                         cl.Coefficients.from_parameters(self.params)))

@@ -25,6 +25,7 @@ from gelswell.model.linear_stability import (
     check_mode,
     default_modes,
     graded_grid,
+    half_space_margins,
     mode,
     penalised,
     smallest,
@@ -48,6 +49,9 @@ class StabilityAnalysis:
     a_m: float                  # the dry radius or thickness, m
     elements: int
     axial_k: float = 0.0
+    #: the bath face's short-wave criterion at each stored time, per limit (the half-space in
+    #: the face's state, linear_stability.half_space_margins)
+    face_margin: dict | None = None
 
     def windows(self, limit: str) -> list:
         """The time windows where the least stable mode's margin is negative."""
@@ -55,9 +59,10 @@ class StabilityAnalysis:
         return windows(self.time_h, -np.min(self.margin[limit], axis=1), 0.0)
 
     def onset(self, limit: str) -> dict:
-        """The first instability: its time (h; None if the run stays stable), the critical
-        mode (the least stable at the first unstable stored time) and its wavelength along
-        the bath face, dry and current (m)."""
+        """The first instability: its time (h; None if the run stays stable; "0+" if the
+        first stored time after t = 0 is unstable already, ``from_start``, and then also the
+        first window's start), the critical mode (the least stable at the first unstable
+        stored time) and its wavelength along the bath face, dry and current (m)."""
         m = self.margin[limit]
         worst = np.min(m, axis=1)
         win = self.windows(limit)
@@ -76,10 +81,26 @@ class StabilityAnalysis:
         k = wavenumber(self.shape, self.modes[j], self.axial_k)
         k_now = wavenumber(self.shape, self.modes[j], self.axial_k,
                            stretches=tuple(self.in_plane[i]))
+        if out["from_start"]:
+            # the interpolated start between the stress-free t = 0 and the first stored time
+            # is set by the output spacing, not by the physics: the onset is "0+"
+            win = [["0+", win[0][1]], *win[1:]]
+            out["windows_h"] = win
         out.update(onset_h=win[0][0], mode=float(self.modes[j]),
                    mode_is_largest=bool(self.modes[j] == np.max(self.modes)),
                    wavelength_dry_m=2 * math.pi / k * self.a_m,
                    wavelength_current_m=2 * math.pi / k_now * self.a_m)
+        if out["mode_is_largest"] and self.face_margin is not None:
+            # the least stable mode is the shortest computed: the instability is the bath
+            # face's own short-wave one, which has no wavelength; its criterion is the
+            # half-space in the face's state
+            fm = self.face_margin[limit]
+            from gelswell.model.stability import windows
+            fw = windows(self.time_h, -fm, 0.0)
+            if fw and out["from_start"]:
+                fw = [["0+", fw[0][1]], *fw[1:]]
+            out.update(critical="short-wave", short_wave_margin_at_onset=float(fm[i]),
+                       short_wave_windows_h=fw)
         return out
 
     def summary(self) -> dict:
@@ -222,6 +243,10 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
     margin = {lim: np.empty((len(times), len(modes))) for lim in limits}
     ratio = np.empty(len(times))
     in_plane = np.empty((len(times), 2))
+    # the bath face's own short-wave criterion (the half-space in its state; at the shortest
+    # mode's wavenumber, which is k -> infinity for a bare face, whose margin has no length)
+    face_margin = {lim: np.empty(len(times)) for lim in limits}
+    k_short = wavenumber(shape, float(np.max(modes)), axial_k)
     unit = params.material.stress_unit
     dirs = desc.directions
     for i in range(len(times)):
@@ -238,6 +263,9 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
         face = np.array([at[d][-1] for d in dirs], dtype=float)
         ratio[i] = face[0] / min(face[1], face[2])
         in_plane[i] = face[1], face[2]
+        local = half_space_margins(face, float(sigma[-1]), c, k_short)
+        for lim in limits:
+            face_margin[lim][i] = local[lim]
         for j, m in enumerate(ms):
             K, M = disc.matrices(m, t, face, c)
             K = K / c.n
@@ -252,7 +280,7 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
     return StabilityAnalysis(shape=shape, mode_name=MODE_NAMES[shape], time_h=times,
                              modes=modes, margin=margin, surface_ratio=ratio,
                              in_plane=in_plane, a_m=params.geometry.a, elements=elements,
-                             axial_k=float(axial_k))
+                             axial_k=float(axial_k), face_margin=face_margin)
 
 
 @dataclass
