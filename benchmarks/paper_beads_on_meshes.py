@@ -42,6 +42,7 @@ CASES = {
     "2.24MPa-J1.6": ("membrane-2.24MPa", {"material.J0": 1.6}),
     "2.24MPa": ("membrane-2.24MPa", {}),
     "1.14MPa": ("membrane-1.14MPa", {}),
+    "free": ("free", {}),
     "free-ramp": ("free", {"numerics.bath_ramp": 0.01}),
 }
 MESHES = {"sphere-axisymmetric-coarse": "axisymmetric", "sphere-axisymmetric": "axisymmetric",
@@ -121,11 +122,13 @@ def accuracy(meshes, comm) -> list:
                        max_gap_at_h=float(t[late][int(np.argmax(gap))]),
                        gap_at={f"{h:g}": float(np.interp(h, t, s) - np.interp(h, t_ref, s_ref))
                                for h in ACCURACY_HOURS},
-                       final_stretch=float(s[-1]))
+                       final_stretch=float(s[-1]), time_h=[float(x) for x in t],
+                       stretch=[float(x) for x in s])
         else:
             row["sentence"] = words[:200]
         rows.append(row)
-        print(json.dumps(row), flush=True)
+        print(json.dumps({k: v for k, v in row.items() if k not in ("time_h", "stretch")}),
+              flush=True)
     return rows
 
 

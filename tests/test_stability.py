@@ -217,22 +217,28 @@ def test_a_ramped_mesh_run_below_the_threshold_runs(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_a_mesh_run_that_crosses_stops_there(tmp_path, capsys):
-    """The near-dry free gel with a fast ramp (tau_r = 0.01) on the coarse axisymmetric mesh:
-    its surface crosses 2.4 at about 0.0016 h; the run stops at that step with exit 3 and
-    one sentence naming the time, the place and the ratio, and its outputs are kept."""
+    """The near-dry free gel with a fast ramp (tau_r = 0.01) on the coarse axisymmetric mesh
+    (unstable from the first instants by the analysis): its bath cells average the thin
+    swollen layer's ratio down (below 2.4), and before this rule the run ended in a Newton
+    failure at 1.3e-3 h.  Its face in equilibrium with the bath crosses 2.4 at the ramp's end;
+    the run stops at that step with exit 3 and one sentence naming the time, the place and
+    the ratio (the jump's 5.85, the face held near l0, to 3 %), and its outputs are kept."""
     out = tmp_path / "r"
     rc, _, err = run_cli(["run", "--preset", "free", "--set", "numerics.bath_ramp=0.01",
-                          "--hours", "2", "--out", out, "--quiet", *AXI], capsys)
+                          "--hours", "15", "--out", out, "--quiet", *AXI], capsys)
     assert rc == 3
     words = one_sentence(err)
     assert "surface stretch ratio reached" in words and "beyond the creasing threshold 2.4" \
-        in words and " h at (" in words
+        in words and " h at (" in words and "its face in equilibrium with the bath" in words
+    ratio = float(re.search(r"ratio reached ([0-9.]+)", words).group(1))
+    jump = equilibrium.jump_surface_ratio(preset("free"))
+    assert ratio == pytest.approx(jump, rel=3e-2)
     res = SwellingResult.load(out)
     assert not res.complete
-    r = res.series["surface_stretch_ratio"]
-    assert r[-1] > 2.4 and np.all(r[:-1] <= 2.4)
+    assert np.all(res.series["surface_stretch_ratio"] <= 2.4)     # the mesh's averaged one
     printed = re.search(r"at t = ([0-9.eE+-]+) h", words)
     assert printed and float(printed.group(1)) == pytest.approx(res.time_h[-1], rel=1e-5)
+    assert res.time_h[-1] < 2e-3
 
 
 def test_cli_reports_the_windows(tmp_path, capsys):

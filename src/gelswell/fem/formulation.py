@@ -319,11 +319,23 @@ class Mesh:
         return ", ".join(f"{x:.3g}" for x in at) if at is not None else "?"
 
     def _bare_words(self, stepper, hours: float) -> str | None:
+        """A bare bath: its lumped stretch ratio, or that of its face in equilibrium with the
+        bath (the continuum's; a bath cell thicker than the swollen layer averages the
+        lumped one down, and the near-dry bead's ramped run met no solution before its
+        lumped ratio reached 2.4), beyond the creasing threshold."""
         value, at = stepper.post.ratio_now
+        how = ""
+        if not stepper.params.membrane.present:
+            face, face_at = stepper.post.face_layer_ratio(stepper.mu_start, stepper.c_numbers)
+            if face > value:
+                how = (f" (that of its face in equilibrium with the bath, mu = "
+                       f"{stepper.mu_start + 0.0:.3g} kT; the mesh's bath cells average it to "
+                       f"{value:.3g})")
+                value, at = face, face_at
         if value <= stability.CREASE_RATIO:
             return None
-        return (f"the bath's surface stretch ratio reached {value:.3g} at t = {hours:.6g} h "
-                f"at ({self._where(at)}), beyond the creasing threshold "
+        return (f"the bath's surface stretch ratio reached {value:.3g}{how} at t = {hours:.6g} "
+                f"h at ({self._where(at)}), beyond the creasing threshold "
                 f"{stability.CREASE_RATIO:g} (docs/stability.md): the surface creases there and "
                 "the symmetric solution this run computes is no longer the physical one")
 

@@ -229,6 +229,26 @@ class MeshPost:
             self.ratio_max = {"value": value, "at": at, "time_tau": tau}
         return value
 
+    def face_layer_ratio(self, mu_b: float, c) -> tuple:
+        """(r, position): the largest stretch ratio of the bare bath face in its local
+        equilibrium with the bath value ``mu_b`` (:func:`gelswell.model.equilibrium.
+        face_normal_stretch` at each bath vertex's in-plane stretches, the lumped surface
+        invariants), over all ranks.  The continuum's face ratio: a bath cell thicker than
+        the swollen layer averages the lumped ratio down (docs/stability.md)."""
+        from gelswell.model.equilibrium import face_normal_stretch
+        I1s, Js = (self._lumped(b, f) for b, f in zip(self.b_face[:2], self.f_lump_face[:2]))
+        own = self.on_bath
+        local = (-np.inf, None)
+        if len(own):
+            disc = np.sqrt(np.maximum(I1s[own] ** 2 / 4 - Js[own] ** 2, 0.0))
+            la = np.sqrt(np.maximum(I1s[own] / 2 + disc, 1e-300))
+            lb = np.sqrt(np.maximum(I1s[own] / 2 - disc, 1e-300))
+            r = face_normal_stretch(mu_b, la, lb, c) / lb
+            r = np.where(np.isfinite(r), r, np.inf)
+            k = int(np.argmax(r))
+            local = (float(r[k]), self.x1[own[k], : self.geom.gdim].tolist())
+        return max(self.comm.allgather(local), key=lambda t: t[0])
+
     def face_states(self, count: int) -> list:
         """The ``count`` bath vertices of largest surface stretch ratio over all ranks (the
         same list on every rank), each ``(r, (lambda_n, lambda_a, lambda_b), sigma_nn in

@@ -156,6 +156,32 @@ def _jump_layer(params: Parameters):
     return float(lam), l0, P, c
 
 
+def face_normal_stretch(mu_b, la, lb, c: cl.Coefficients, sigma_n=0.0):
+    """The normal stretch of the bath face in its local equilibrium with the bath: at
+    ``mu_b`` (kT) and the in-plane stretches ``la``, ``lb`` (arrays alike), the face's true
+    normal stress ``sigma_n`` (kT/Omega; 0 on a bare bath), the lambda_n > 1 / (la lb) that
+    solves mu_mix(J) + sigma'_n(lambda_n, la, lb) = mu_b + sigma_n, J = lambda_n la lb (the
+    bath's drained face, exact in the continuum; :func:`jump_surface_ratio` is its value at
+    t = 0+).  Vectorised bisection in log lambda_n; NaN where no root lies below 1e4 / (la lb)."""
+    la, lb = np.broadcast_arrays(np.asarray(la, dtype=float), np.asarray(lb, dtype=float))
+    mu_b = np.broadcast_to(np.asarray(mu_b, dtype=float), la.shape)
+    area = la * lb
+
+    def g(lam):
+        J = lam * area
+        with np.errstate(all="ignore"):
+            return (cl.mu_mix(J, c) + cl.principal_effective(lam, (lam, la, lb), J, c)
+                    - mu_b - sigma_n)
+    lo = np.log((1.0 + 1e-12) / area)
+    hi = np.log(1e4 / area)
+    ok = g(np.exp(hi)) > 0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        neg = g(np.exp(mid)) < 0
+        lo, hi = np.where(neg, mid, lo), np.where(neg, hi, mid)
+    return np.where(ok, np.exp(0.5 * (lo + hi)), np.nan)
+
+
 def jump_surface_margin(params: Parameters) -> tuple:
     """(margin, limit): the least local stability margin of the membrane-covered bath face
     just after the jump (:func:`gelswell.model.linear_stability.local_margins` of the layer

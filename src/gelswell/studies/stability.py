@@ -53,10 +53,19 @@ class StabilityAnalysis:
     #: the face's state, linear_stability.half_space_margins)
     face_margin: dict | None = None
 
+    def worst(self, limit: str) -> np.ndarray:
+        """The least margin at each stored time: over the modes and the bath face's own
+        short-wave limit (:attr:`face_margin`, the mode k -> infinity; a bare face's margin
+        there is that of the half-space in its state, which has no length)."""
+        worst = np.min(self.margin[limit], axis=1)
+        if self.face_margin is not None:
+            worst = np.minimum(worst, self.face_margin[limit])
+        return worst
+
     def windows(self, limit: str) -> list:
-        """The time windows where the least stable mode's margin is negative."""
+        """The time windows where the least margin (:meth:`worst`) is negative."""
         from gelswell.model.stability import windows
-        return windows(self.time_h, -np.min(self.margin[limit], axis=1), 0.0)
+        return windows(self.time_h, -self.worst(limit), 0.0)
 
     def onset(self, limit: str) -> dict:
         """The first instability: its time (h; None if the run stays stable; "0+" if the
@@ -64,7 +73,7 @@ class StabilityAnalysis:
         first window's start), the critical mode (the least stable at the first unstable
         stored time) and its wavelength along the bath face, dry and current (m)."""
         m = self.margin[limit]
-        worst = np.min(m, axis=1)
+        worst = self.worst(limit)
         win = self.windows(limit)
         out: dict = {"limit": limit, "windows_h": win, "onset_h": None, "mode": None,
                      "wavelength_dry_m": None, "wavelength_current_m": None,
@@ -90,14 +99,16 @@ class StabilityAnalysis:
                    mode_is_largest=bool(self.modes[j] == np.max(self.modes)),
                    wavelength_dry_m=2 * math.pi / k * self.a_m,
                    wavelength_current_m=2 * math.pi / k_now * self.a_m)
-        if out["mode_is_largest"] and self.face_margin is not None:
-            # the least stable mode is the shortest computed: the instability is the bath
-            # face's own short-wave one, which has no wavelength; its criterion is the
-            # half-space in the face's state
+        if self.face_margin is not None and (
+                out["mode_is_largest"] or self.face_margin[limit][i] < float(np.min(m[i]))):
+            # the least stable is the shortest mode computed, or the face's limit itself: the
+            # instability is the bath face's own short-wave one, which has no wavelength; its
+            # criterion is the half-space in the face's state
             fm = self.face_margin[limit]
             from gelswell.model.stability import windows
             fw = windows(self.time_h, -fm, 0.0)
-            if fw and out["from_start"]:
+            first = int(np.argmax(self.time_h > 0)) if positive.size else 0
+            if fw and positive.size and fm[first] < 0:       # unstable from the start
                 fw = [["0+", fw[0][1]], *fw[1:]]
             out.update(critical="short-wave", short_wave_margin_at_onset=float(fm[i]),
                        short_wave_windows_h=fw)
