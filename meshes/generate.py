@@ -49,6 +49,9 @@ SHAPE_GROUPS = {
     "cylinder-axisymmetric": ("bath", "axis", "symmetry_z", "held_z"),
     "cube-octant": ("bath", "symmetry_x", "symmetry_y", "symmetry_z"),
     "disc-axisymmetric": ("bath", "axis", "substrate"),
+    "finite-cylinder-axisymmetric": ("bath", "axis", "symmetry_z"),
+    "spheroid-octant": ("bath", "symmetry_x", "symmetry_y", "symmetry_z"),
+    "finite-cylinder-octant": ("bath", "symmetry_x", "symmetry_y", "symmetry_z"),
 }
 SHAPE_DIM = {name: 2 if name.endswith("-axisymmetric") else 3 for name in SHAPE_GROUPS}
 BOUNDARY_NAMES = ("bath", "axis", "symmetry_x", "symmetry_y", "symmetry_z", "held_z",
@@ -70,6 +73,14 @@ COMMITTED = {
     "cube-octant-coarse": ("cube-octant", {"size": 0.7, "bath_size": 0.2}),
     "disc-axisymmetric": ("disc-axisymmetric", {"radius": 2.0, "thickness": 0.5, "size": 0.1,
                                                 "bath_size": 0.03}),
+    # the paper's bead in other shapes of the unit sphere's dry volume (docs/meshes.md)
+    "spheroid-0.5-axisymmetric": ("spheroid-axisymmetric",
+                                  {"aspect": 0.5, "size": 0.06, "bath_size": 0.017}),
+    "finite-cylinder-axisymmetric": ("finite-cylinder-axisymmetric",
+                                     {"size": 0.06, "bath_size": 0.017}),
+    "spheroid-2-octant": ("spheroid-octant", {"aspect": 2.0, "size": 0.21, "bath_size": 0.06}),
+    "spheroid-0.5-octant": ("spheroid-octant", {"aspect": 0.5, "size": 0.21, "bath_size": 0.06}),
+    "finite-cylinder-octant": ("finite-cylinder-octant", {"size": 0.21, "bath_size": 0.06}),
 }
 
 
@@ -158,12 +169,23 @@ def _classify_planar_faces(gmsh, dim: int, entities: list[int], tol: float = 1e-
         box = gmsh.model.getBoundingBox(dim - 1, tag)
         lo, hi = box[:3], box[3:]
         for axis, name in enumerate(("symmetry_x", "symmetry_y", "symmetry_z")):
-            if abs(lo[axis]) < tol and abs(hi[axis]) < tol:
+            if (abs(lo[axis]) < tol and abs(hi[axis]) < tol) or _on_plane(gmsh, dim - 1, tag,
+                                                                          axis, tol):
                 groups[name].append(tag)
                 break
         else:
             groups["bath"].append(tag)
     return groups
+
+
+def _on_plane(gmsh, dim: int, tag: int, axis: int, tol: float) -> bool:
+    """Whether the entity lies on the plane x_axis = 0, from points sampled over its
+    parametric domain (a dilated or spline face's bounding box is loose)."""
+    lo, hi = gmsh.model.getParametrizationBounds(dim, tag)
+    grids = [np.linspace(a, b, 5) for a, b in zip(lo, hi)]
+    params = np.array(np.meshgrid(*grids)).reshape(len(grids), -1).T.ravel()
+    xyz = np.asarray(gmsh.model.getValue(dim, tag, params)).reshape(-1, 3)
+    return bool(np.all(np.abs(xyz[:, axis]) < 1e3 * tol))
 
 
 # --------------------------------------------------------------------------- the shapes
@@ -273,6 +295,69 @@ def disc_axisymmetric(out, radius: float = 2.0, thickness: float = 0.5, size: fl
         return _mesh_and_write(gmsh, 2, out)
 
 
+def finite_cylinder_axisymmetric(out, radius: float = (2.0 / 3.0) ** (1.0 / 3.0),
+                                 half_length: float | None = None, size: float = 0.06,
+                                 bath_size: float = 0.017, grade_width: float = GRADE_WIDTH,
+                                 verbose: bool = False) -> dict:
+    """A finite cylinder all in the bath (side and end face), the quarter meridian
+    0 <= x <= radius, 0 <= y <= half_length (default: the radius, a cylinder as long as it is
+    wide; the default radius (2/3)^(1/3) gives the unit sphere's volume).  Groups gel, bath
+    (the side x = radius and the end y = half_length), axis (x = 0), symmetry_z (y = 0)."""
+    L = radius if half_length is None else float(half_length)
+    with _gmsh_model("finite-cylinder-axisymmetric", verbose) as gmsh:
+        geo = gmsh.model.geo
+        p = [geo.addPoint(x, y, 0) for x, y in ((0, 0), (radius, 0), (radius, L), (0, L))]
+        sym, side, end, axis = (geo.addLine(p[i], p[(i + 1) % 4]) for i in range(4))
+        surface = geo.addPlaneSurface([geo.addCurveLoop([sym, side, end, axis])])
+        geo.synchronize()
+        _tag_groups(gmsh, 2, [surface], {"bath": [side, end], "axis": [axis],
+                                         "symmetry_z": [sym]})
+        _grade(gmsh, 2, [side, end], size, bath_size, grade_width)
+        return _mesh_and_write(gmsh, 2, out)
+
+
+def spheroid_octant(out, aspect: float = 2.0, size: float = 0.21, bath_size: float = 0.06,
+                    grade_width: float = GRADE_WIDTH, verbose: bool = False) -> dict:
+    """The octant x, y, z >= 0 of the spheroid of the unit sphere's volume with its axis of
+    symmetry along z, aspect = equatorial / polar semi-axis (b = aspect^(1/3) along x and y,
+    c = b / aspect along z): gel, bath, symmetry_x, _y, _z (the 3-D twin of
+    :func:`spheroid_axisymmetric`, whose y is this z)."""
+    b = aspect ** (1.0 / 3.0)
+    c = b / aspect
+    with _gmsh_model("spheroid-octant", verbose) as gmsh:
+        occ = gmsh.model.occ
+        ball = occ.addSphere(0, 0, 0, 1)
+        occ.dilate([(3, ball)], 0, 0, 0, b, b, c)
+        box = occ.addBox(0, 0, 0, 2 * max(b, c), 2 * max(b, c), 2 * max(b, c))
+        result, _ = occ.intersect([(3, ball)], [(3, box)])
+        occ.synchronize()
+        volumes = [tag for dim, tag in result if dim == 3]
+        groups = _classify_planar_faces(gmsh, 3, volumes)
+        _tag_groups(gmsh, 3, volumes, groups)
+        _grade(gmsh, 3, groups["bath"], size, bath_size, grade_width)
+        return _mesh_and_write(gmsh, 3, out)
+
+
+def finite_cylinder_octant(out, radius: float = (2.0 / 3.0) ** (1.0 / 3.0),
+                           half_length: float | None = None, size: float = 0.21,
+                           bath_size: float = 0.06, grade_width: float = GRADE_WIDTH,
+                           verbose: bool = False) -> dict:
+    """The octant of :func:`finite_cylinder_axisymmetric`'s cylinder, its axis along z:
+    gel, bath (the side and the end z = half_length), symmetry_x, _y, _z."""
+    L = radius if half_length is None else float(half_length)
+    with _gmsh_model("finite-cylinder-octant", verbose) as gmsh:
+        occ = gmsh.model.occ
+        cyl = occ.addCylinder(0, 0, 0, 0, 0, L, radius)
+        box = occ.addBox(0, 0, 0, 2 * radius, 2 * radius, 2 * L)
+        result, _ = occ.intersect([(3, cyl)], [(3, box)])
+        occ.synchronize()
+        volumes = [tag for dim, tag in result if dim == 3]
+        groups = _classify_planar_faces(gmsh, 3, volumes)
+        _tag_groups(gmsh, 3, volumes, groups)
+        _grade(gmsh, 3, groups["bath"], size, bath_size, grade_width)
+        return _mesh_and_write(gmsh, 3, out)
+
+
 SHAPES = {
     "sphere-axisymmetric": sphere_axisymmetric,
     "sphere-octant": sphere_octant,
@@ -280,6 +365,9 @@ SHAPES = {
     "cylinder-axisymmetric": cylinder_axisymmetric,
     "cube-octant": cube_octant,
     "disc-axisymmetric": disc_axisymmetric,
+    "finite-cylinder-axisymmetric": finite_cylinder_axisymmetric,
+    "spheroid-octant": spheroid_octant,
+    "finite-cylinder-octant": finite_cylinder_octant,
 }
 
 
@@ -349,6 +437,20 @@ def _bath_residual(shape: str, params: dict, x: np.ndarray) -> np.ndarray:
             b = params.get("equatorial") or aspect ** (1.0 / 3.0)
             c = b / aspect
         return (x[:, 0] / b) ** 2 + (x[:, 1] / c) ** 2 - 1.0
+    if shape == "spheroid-octant":
+        aspect = params.get("aspect")
+        if aspect is None:
+            b, c = x[:, 0].max(), x[:, 2].max()
+        else:
+            b = aspect ** (1.0 / 3.0)
+            c = b / aspect
+        return (x[:, 0] ** 2 + x[:, 1] ** 2) / b**2 + (x[:, 2] / c) ** 2 - 1.0
+    if shape in ("finite-cylinder-axisymmetric", "finite-cylinder-octant"):
+        axial = 1 if shape.endswith("axisymmetric") else 2
+        rr = x[:, 0] if axial == 1 else np.hypot(x[:, 0], x[:, 1])
+        radius = params.get("radius", rr.max())
+        L = params.get("half_length") or radius
+        return np.minimum(np.abs(rr - radius), np.abs(x[:, axial] - L))
     if shape == "cylinder-axisymmetric":
         return x[:, 0] - 1.0
     if shape == "cube-octant":

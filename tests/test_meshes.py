@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from conftest import fresh_env, gelswell_process, one_sentence
 
+import gelswell
 from gelswell.errors import ParameterError
 from gelswell.model import constitutive as cl
 from gelswell.model import membrane
@@ -562,3 +563,38 @@ def test_written_J_is_defined_on_the_axis_and_partition_free(tmp_path):
         np.testing.assert_allclose(jp[k], js[k], rtol=1e-10)
     first = min(js, key=lambda k: float(k.replace("_", ".")))
     np.testing.assert_allclose(js[first], 15.0, rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_a_failed_lagged_solve_is_retried_with_a_fresh_factorisation():
+    """A mesh run reuses its LU for three Newton iterations (MESH_OPTIONS); where GMRES with
+    the stale factorisation fails, the Newton solve is retried from the same start with the
+    factorisation rebuilt at every iteration (fem/snes.py, snes_solve).  Forced here by one
+    GMRES iteration at most: the run completes, counts its retried solves, and gives the
+    default run's result (both converge Newton to the same tolerances)."""
+    p = _on("axisymmetric", "sphere-axisymmetric-coarse", "membrane-2.24MPa").with_values(
+        {"material.J0": 2.0})
+    default = gelswell.simulate(p, hours=0.5)
+    forced = gelswell.simulate(p, hours=0.5, petsc_options={"ksp_max_it": "1"})
+    assert "refactored_solves" not in default.stats
+    assert forced.stats["refactored_solves"] > 0
+    t = default.time_s
+    np.testing.assert_allclose(np.interp(t, forced.time_s, forced.series["stretch"]),
+                               default.series["stretch"], atol=2e-5)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("shape,mesh,tol", [("axisymmetric", "sphere-axisymmetric-coarse", 2e-3),
+                                            ("solid", "sphere-octant-coarse", 1e-2)])
+def test_the_stress_at_the_pole_and_the_equator_of_a_sphere_is_its_mean(shape, mesh, tol):
+    """The bath's normal stress recorded where the axes leave it (stress_axis_Pa, ...) is,
+    on a sphere, the bath's mean normal stress (the membrane's pressure), to the mesh's
+    lumping error (measured 1.0e-3 and 8.5e-3 of it)."""
+    p = _on(shape, mesh, "membrane-2.24MPa").with_values({"material.J0": 2.0})
+    res = gelswell.simulate(p, hours=2)
+    names = [k for k in res.series if k.startswith("stress_") and k.endswith("_Pa")]
+    assert len(names) == (2 if shape == "axisymmetric" else 3)
+    mean = res.series["surface_stress_Pa"]
+    for name in names:
+        assert np.max(np.abs(res.series[name] - mean)) < tol * np.max(np.abs(mean)), name
+    assert not res.warnings

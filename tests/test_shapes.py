@@ -170,7 +170,7 @@ def test_slab_run_warns_about_creasing(tmp_path, capsys):
                "--quiet", "--out", str(tmp_path)])
     assert rc == 0
     err = capsys.readouterr().err
-    assert "creasing threshold" in err and err.count("\n") == 1
+    assert "unstable by the linear analysis" in err and err.count("\n") == 1
     import json
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["shape"] == "slab" and len(summary["warnings"]) == 1

@@ -228,6 +228,7 @@ class Mesh:
         s = stepper.post.surface()
         extra = {k: v for k, v in s.items() if k.startswith("stretch_")}
         extra["surface_stress_extreme_Pa"] = stepper.post.extreme_stress(tau)
+        extra.update(stepper.post.point_stresses())
         extra["surface_stretch_ratio"] = stepper.post.surface_ratio(tau)
         return dict(stretch=s["stretch"], J_surface=s["J_surface"], uptake=s["uptake"],
                     flux_integral=stepper.flux_consistent, stress_Pa=s["stress_Pa"],
@@ -266,17 +267,25 @@ class Mesh:
     def first_step(self, stepper) -> float:
         """The first step of an adaptive run from the jump at t = 0+ (no
         ``numerics.bath_ramp``): ``numerics.first_step``, but at least the bath cell's size
-        squared (tau units; at most 1e-3 of the end time), as on a 1-D mesh
-        (:meth:`Radial.first_step`).  A shorter first step swells a layer thinner than the
-        bath cell: for a near-dry gel the discrete step then has no solution with J > 1,
-        and Newton fails at the first step (the paper's beads on every committed sphere
-        mesh, docs/meshes.md)."""
+        squared (:data:`FIRST_STEP_CELLS` of them; tau units; at most 1e-2 of the end
+        time), as on a 1-D mesh (:meth:`Radial.first_step`).  A shorter first step swells
+        a layer thinner than the bath cell: for a near-dry gel the discrete step then has
+        no solution with J > 1, and Newton fails at the first step (the paper's beads on
+        every committed sphere mesh with the first step of 1e-8, docs/meshes.md)."""
         num = stepper.num
         fs = float(num.first_step)
         if not stepper.adaptive or num.bath_ramp > 0:
             return fs
         h = stepper.post.bath_cell()
-        return max(fs, min(h * h, 1e-3 * stepper.tau_end))
+        c = self.FIRST_STEP_CELLS[stepper.prob.msh.topology.dim]
+        return max(fs, min(c * h * h, 1e-2 * stepper.tau_end))
+
+    #: the first step of a jump in units of the bath cell's size squared, by the mesh's
+    #: dimension (measured on the paper's 2.24 MPa bead: in 2-D 1 h^2 converges on the
+    #: coarse and the 9k mesh; in 3-D, on the 21k octant, h^2 and 3 h^2 have no solution
+    #: with J > 1, 4.3 h^2 and 6 h^2 converge in 7 and 9 Newton iterations; on the 3k one
+    #: h^2 does not, 2.7 h^2 does)
+    FIRST_STEP_CELLS = {2: 1.0, 3: 6.0}
 
     #: boundaries that hold the gel at its prepared stretch (not symmetry planes)
     HOLDING = ("substrate", "held_x", "held_y", "held_z")

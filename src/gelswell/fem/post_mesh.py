@@ -139,6 +139,7 @@ class MeshPost:
         gdim = geom.gdim
         facets = prob.facet_tags.find(prob.tag["bath"])
         self.points = {}
+        self.point_v1 = {}
         for name, i in geom.points.items():
             dofs, xs = compat.component_dofs(prob.W, 0, i, gdim - 1, facets)
             others = [k for k in range(gdim) if k != i]
@@ -149,6 +150,13 @@ class MeshPost:
                 continue
             dof = int(dofs[ok][np.argmax(xs[ok, i])]) if owner == self.comm.rank else None
             self.points[f"stretch_{name}"] = (owner, dof, X)
+            v1 = None
+            if owner == self.comm.rank:   # the same vertex's P1 dof (the lumped stress)
+                point = np.zeros(3)
+                point[i] = X
+                own = self.on_bath
+                v1 = int(own[np.argmin(np.linalg.norm(self.x1[own] - point, axis=1))])
+            self.point_v1[f"stress_{name}_Pa"] = (owner, v1)
 
     def _fields_setup(self, u, mu, p, c) -> None:
         """P1 fields for the XDMF file: displacement, J, mu/n, the pore pressure, sigma_nn
@@ -195,6 +203,14 @@ class MeshPost:
     def surface_stress_vertices(self) -> np.ndarray:
         """sigma_nn (Pa) lumped onto this rank's P1 dofs (zero off the bath)."""
         return self._lumped(self.b_num, self.f_lump_num) * self.unit
+
+    def point_stresses(self) -> dict:
+        """The bath's lumped normal stress (Pa) at the named points (every rank): the vertex
+        values that :meth:`extreme_stress` has just computed."""
+        vals = self.funcs["surface_normal_stress_Pa"].x.array
+        return {name: self.comm.bcast(float(vals[k]) if owner == self.comm.rank else None,
+                                      root=owner)
+                for name, (owner, k) in self.point_v1.items()}
 
     def extreme_stress(self, tau: float) -> float:
         """The bath's normal stress of largest magnitude now (Pa); remembers where and when

@@ -72,6 +72,12 @@ SERIES = {
     "stretch_z": "solid: stretch z/Z of the bath surface on the z axis (-)",
     "surface_stress_extreme_Pa": "the bath surface's normal true stress of largest magnitude "
                                  "(Pa)",
+    # the bath's normal true stress (lumped onto its vertices) where the axes leave it
+    "stress_axis_Pa": "axisymmetric: the bath's normal true stress on the axis (the pole) (Pa)",
+    "stress_equator_Pa": "axisymmetric: the bath's normal true stress at z = 0 (Pa)",
+    "stress_x_Pa": "solid: the bath's normal true stress on the x axis (Pa)",
+    "stress_y_Pa": "solid: the bath's normal true stress on the y axis (Pa)",
+    "stress_z_Pa": "solid: the bath's normal true stress on the z axis (Pa)",
 }
 #: How a series is read between its stored times (SwellingResult.series_at).
 INTERPOLATIONS = ("linear", "cubic")
