@@ -12,7 +12,8 @@ Physical names: ``gel`` (the domain), and on the boundary ``bath``, ``axis`` (2-
 
 Usage::
 
-    python3 meshes/generate.py SHAPE [--size H] [--bath-size H] [--aspect A] [--length L] --out P
+    python3 meshes/generate.py SHAPE [--size H] [--bath-size H] [--aspect A] [--length L]
+        [--radius R] [--half-length L] --out P
     python3 meshes/generate.py SHAPE --dofs N --out P   # a mesh of about N solver dofs
     python3 meshes/generate.py all      # regenerate every committed mesh (needs gmsh)
     python3 meshes/generate.py check    # check the committed meshes (needs only meshio)
@@ -448,8 +449,8 @@ def _bath_residual(shape: str, params: dict, x: np.ndarray) -> np.ndarray:
     if shape in ("finite-cylinder-axisymmetric", "finite-cylinder-octant"):
         axial = 1 if shape.endswith("axisymmetric") else 2
         rr = x[:, 0] if axial == 1 else np.hypot(x[:, 0], x[:, 1])
-        radius = params.get("radius", rr.max())
-        L = params.get("half_length") or radius
+        radius = params.get("radius", rr.max())     # unknown file: from the bath's extent
+        L = params.get("half_length") or (radius if "radius" in params else x[:, axial].max())
         return np.minimum(np.abs(rr - radius), np.abs(x[:, axial] - L))
     if shape == "cylinder-axisymmetric":
         return x[:, 0] - 1.0
@@ -642,7 +643,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--equatorial", type=float,
                         help="spheroid: equatorial semi-axis (default: the unit sphere's volume)")
     parser.add_argument("--length", type=float, help="cylinder: half-length L (default 4)")
-    parser.add_argument("--radius", type=float, help="disc: radius (default 2)")
+    parser.add_argument("--radius", type=float, help="disc: radius (default 2); finite "
+                        "cylinder: radius (default (2/3)^(1/3))")
+    parser.add_argument("--half-length", type=float,
+                        help="finite cylinder: half-length (default: its radius)")
     parser.add_argument("--thickness", type=float, help="disc: thickness (default 0.5)")
     parser.add_argument("--grade-width", type=float,
                         help=f"distance over which the size grows (default {GRADE_WIDTH})")
@@ -654,8 +658,8 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv: list | None = None) -> int:
     args = _parser().parse_args(argv)
-    names = ("size", "bath_size", "aspect", "equatorial", "length", "radius", "thickness",
-             "grade_width")
+    names = ("size", "bath_size", "aspect", "equatorial", "length", "half_length", "radius",
+             "thickness", "grade_width")
     params = {k: getattr(args, k) for k in names if getattr(args, k) is not None}
     if args.target == "check":
         shape = _resolve_shape(args.shape) if args.shape else None

@@ -33,7 +33,11 @@ BAD_VALUES = (
        ("free", "material.chi0", "abc"),
        ("free", "material.N", "nan"),
        ("free", "material.T", "inf"),
-       ("free", "membrane.law", "rubber")]
+       ("free", "membrane.law", "rubber"),
+       # accepted once, then a ZeroDivisionError: below the Newton tolerances (1e-10)
+       ("free", "numerics.time_tol", "1e-300"),
+       ("free", "numerics.time_tol", "5e-11"),
+       ("free", "numerics.pressure", "weak")]
 )
 
 

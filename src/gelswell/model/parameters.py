@@ -247,10 +247,12 @@ class Numerics:
                 f"numerics.theta = {self.theta!r} is not allowed: it must lie in [0.5, 1] "
                 "(0.5 Crank-Nicolson, 1 backward Euler).")
         _finite("numerics.time_tol", self.time_tol)
-        if not 0.0 < self.time_tol < 1.0:
+        if not MIN_TIME_TOL <= self.time_tol < 1.0:
             raise ParameterError(
-                f"numerics.time_tol = {self.time_tol!r} is not allowed: it must lie between 0 "
-                "and 1 (a relative error per step; about 1e-4 gives 1e-4 in the stretch).")
+                f"numerics.time_tol = {self.time_tol!r} is not allowed: it must lie in "
+                f"[{MIN_TIME_TOL:g}, 1) (a relative error per unit log-time; about 1e-4 gives "
+                "1e-4 in the stretch; below 1e-10 it asks for less than Newton's own residual "
+                "tolerance, numerics.snes_rtol, resolves).")
         _finite("numerics.max_step_ratio", self.max_step_ratio)
         if not 1e-6 <= self.max_step_ratio <= 10.0:
             raise ParameterError(
@@ -261,6 +263,9 @@ class Numerics:
                 raise ParameterError(f"numerics.{name} = {getattr(self, name)!r} is not "
                                      f"allowed: {words}")
 
+
+#: the smallest numerics.time_tol: the Newton tolerances' (snes_rtol, snes_atol: 1e-10)
+MIN_TIME_TOL = 1e-10
 
 #: why a numerics value has an upper bound
 _WHY_AT_MOST = {
