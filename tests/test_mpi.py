@@ -28,3 +28,22 @@ def test_parallel_equals_serial(name, tmp_path_factory):
         assert np.allclose(par.rho, serial.rho, rtol=0, atol=1e-14)
     else:
         assert par is None  # only rank 0 holds (and writes) the result
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(MPI.COMM_WORLD.size < 2, reason="needs mpirun -n 2")
+def test_fit_under_mpi_is_refused_in_one_sentence(tmp_path_factory, capsys):
+    """``mpirun -n 2 gelswell fit ...`` crashed on rank 1 (simulate returns None there); it is
+    refused on every rank before any run, exit 2, one sentence from rank 0."""
+    from pathlib import Path
+
+    from gelswell.cli import main
+    world = MPI.COMM_WORLD
+    out = world.bcast(str(tmp_path_factory.mktemp("fit")) if world.rank == 0 else None)
+    data = Path(__file__).resolve().parent.parent / "demos" / "data" / "free.csv"
+    rc = main(["fit", str(data), "--fit", "material.chi0", "--out", str(Path(out) / "f")])
+    err = capsys.readouterr().err
+    assert rc == 2
+    if world.rank == 0:
+        assert "runs serially" in err and err.count("\n") == 1
+    assert not (Path(out) / "f" / "fit.json").exists()

@@ -13,6 +13,7 @@ from gelswell.cli.common import (
     params_from_args,
 )
 from gelswell.errors import ParameterError
+from gelswell.mpi import launched_size
 from gelswell.studies.fit import (
     PLATEAU_FRACTION,
     FitError,
@@ -62,6 +63,10 @@ def add(sub) -> None:
 
 
 def cmd_fit(args) -> int:
+    if launched_size() > 1:
+        raise ParameterError(
+            f"gelswell fit runs serially (its many small 1-D runs gain nothing from "
+            f"{launched_size()} MPI processes): run it without mpirun.")
     base = params_from_args(args)
     keys = parse_keys(args.fit_keys)
     curves = [read_data_arg(arg) for arg in args.data]
