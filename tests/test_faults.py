@@ -312,6 +312,31 @@ def test_a_checkpoint_of_0_3_resumes(tmp_path):
     assert not (out / "checkpoint.npz").exists()
 
 
+@pytest.mark.parametrize("damage", ["truncated", "garbage", "empty", "not-an-array"])
+def test_a_damaged_checkpoint_is_refused_in_one_sentence(tmp_path, damage):
+    """--resume on a checkpoint that was cut short (a full disk, a copy interrupted), is not
+    a zip at all, is empty, or lacks its parts: one sentence naming the file and what to do,
+    exit 2, no traceback (a truncated one ended in a BadZipFile traceback)."""
+    out = tmp_path / "o"
+    shutil.copytree(ROOT / "tests" / "data" / "checkpoint-0.3", out)
+    ck = out / "checkpoint.npz"
+    raw = ck.read_bytes()
+    if damage == "truncated":
+        ck.write_bytes(raw[: len(raw) // 2])
+    elif damage == "garbage":
+        ck.write_bytes(b"\x00\x01 not a checkpoint" * 100)
+    elif damage == "empty":
+        ck.write_bytes(b"")
+    else:
+        np.savez(ck, something=np.zeros(3))
+    proc = gelswell("run", "--resume", out)
+    assert proc.returncode == 2, proc.stderr
+    words = one_sentence(proc.stderr)
+    assert "checkpoint.npz" in words and "cannot be read" in words and "without --resume" \
+        in words
+    assert "Traceback" not in proc.stderr
+
+
 def test_resume_without_checkpoint(tmp_path):
     proc = gelswell("run", "--resume", tmp_path)
     assert proc.returncode == 2

@@ -13,6 +13,8 @@ Format 2 (this version); format 1 (a FEM run of gelswell 0.3) is read as well.
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -47,8 +49,9 @@ def load(out_dir) -> dict:
         with np.load(path) as z:
             data = {k: z[k] for k in z.files}
         meta = json.loads(str(data.pop("meta")))
-    except (OSError, ValueError, KeyError):
-        raise ParameterError(f"the checkpoint {str(path)!r} cannot be read.") from None
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error):
+        raise ParameterError(f"the checkpoint {str(path)!r} cannot be read (damaged or "
+                             "truncated): run the case again without --resume.") from None
     if meta.get("format") == 1:
         meta, data = _from_format_1(meta, data)
     elif meta.get("format") != FORMAT:
