@@ -396,3 +396,36 @@ def test_a_held_mesh_has_no_sphere_equilibrium(capsys, tmp_path):
     assert s["equilibrium_stretch"] is None
     assert any("holds part of its boundary (held_z)" in w for w in s["warnings"])
     assert "its last stretch instead" in s["time_to_fraction_definition"]
+
+
+@pytest.mark.slow
+def test_a_run_stuck_on_its_first_step_still_reports(tmp_path):
+    """The progress line of a run in a log comes every EVERY_S (0.3 s here) whether or not a
+    step completes: the near-dry 2.24 MPa bead on the coarse octant to 0.3 h, whose first
+    step (capped at 1e-2 of so short a run) has no solution, reports while Newton works on
+    it, 0 steps done."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from conftest import fresh_env
+    log = open(tmp_path / "log", "w")
+    proc = subprocess.Popen([sys.executable, "-c", BEATING, "run", "--preset",
+                             "membrane-2.24MPa", "--set", "geometry.shape=solid", "--set",
+                             "geometry.mesh=sphere-octant-coarse", "--hours", "0.3",
+                             "--no-fields", "--out", str(tmp_path / "o")],
+                            stdout=subprocess.DEVNULL, stderr=log, env=fresh_env())
+    try:
+        for _ in range(1200):
+            if (tmp_path / "log").read_text().count("working on the next step") >= 2:
+                break
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        proc.kill()
+        log.close()
+    text = (tmp_path / "log").read_text()
+    assert text.count("t = 0 h of 0.3 h, 0 steps") >= 2, text
+    assert "working on the next step" in text

@@ -115,9 +115,20 @@ class Progress:
     def beat(self, tau: float) -> bool:
         """One accepted step; whether :data:`EVERY_S` has passed since the last beat (the
         same answer on every rank)."""
-        run = self.run
         if self.bar is not None:
             self.bar.update(1)
+        self.tau = tau
+        return self._line(tau, "")
+
+    def tick(self) -> None:
+        """A Newton iteration inside a step (the solver's heartbeat, on every rank): the log
+        line is due every :data:`EVERY_S` even while no step completes (a hard first step)."""
+        self._line(self.tau, ", working on the next step")
+
+    tau = 0.0      # the time of the last accepted step
+
+    def _line(self, tau: float, doing: str) -> bool:
+        run = self.run
         now = _time.perf_counter()
         if not run._bcast(now - self.last >= EVERY_S):
             return False
@@ -129,7 +140,7 @@ class Progress:
             c = run.counts
             sys.stderr.write(f"gelswell: {run.solver.name} {run.params.name}: t = {hours:.4g} h "
                              f"of {end:.4g} h, {c.steps} steps ({c.rejected} rejected), "
-                             f"{now - run.wall0:.0f} s\n")
+                             f"{now - run.wall0:.0f} s{doing}\n")
             sys.stderr.flush()
         return True
 
@@ -165,6 +176,8 @@ class Run:
         self.ringing_check = ringing_check
         self.warnings: list[str] = []
         self.bar = Progress(self, progress)
+        if hasattr(solver, "heartbeat"):     # the solver calls it at each Newton iteration
+            solver.heartbeat = self.bar.tick
         if self.out_dir is not None and self.root:
             outdir.reserve(self.out_dir)
         self.fields = self._open_fields(fields)

@@ -146,6 +146,9 @@ class FemStepper:
         self.solver = create_snes(self.prob, self.prob.bcs, comm, self.num, petsc_options,
                                   parts=built.parts)
         self.snes, self.guard = self.solver.snes, self.solver.guard
+        #: called at every Newton iteration (the run's progress line, driver.Progress.tick)
+        self.heartbeat = None
+        self.snes.setMonitor(self._monitor)
         self.x = compat.petsc_vec(self.prob.w)
         self.form = self.prob.form
         self.crossed = None        # the words of the bath's crossing of its stability rule
@@ -168,6 +171,10 @@ class FemStepper:
         self.flux_pointwise = 0.0
         self._target = 0.0
         self.counters = {"newton_iterations": 0, **self.form.counters(self)}
+
+    def _monitor(self, snes, it, fnorm) -> None:
+        if self.heartbeat is not None:
+            self.heartbeat()
 
     def open_fields(self, path: str) -> FemFields:
         return FemFields(self.comm, self.prob.msh, self.post.funcs, path)
