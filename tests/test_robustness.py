@@ -429,3 +429,38 @@ def test_a_run_stuck_on_its_first_step_still_reports(tmp_path):
     text = (tmp_path / "log").read_text()
     assert text.count("t = 0 h of 0.3 h, 0 steps") >= 2, text
     assert "working on the next step" in text
+
+
+STALLING = """
+import sys
+import gelswell.stepping as stepping
+stepping.STALL_S = 2.0
+from gelswell.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("values", [
+    # the probe: 8 cells, a 400000-step grid: no first step solves, merged from grid time to
+    # grid time (0 steps in 200 s before)
+    ["--set", "numerics.n_elements=8"],
+    # a variant: the near-dry free gel's jump on a 6-cell mesh with a 1e-12 first step
+    ["--set", "numerics.n_elements=6", "--set", "numerics.first_step=1e-12"],
+])
+def test_a_geometric_run_that_makes_no_step_stops_as_stalled(tmp_path, values):
+    """Geometric steps have a stall rule too (STALL_S of wall time, 2 s here, without an
+    accepted step): exit 3, one sentence, the outputs kept."""
+    import subprocess
+    import sys
+
+    from conftest import fresh_env
+    out = tmp_path / "o"
+    proc = subprocess.run([sys.executable, "-c", STALLING, "run", "--preset", "free", "--set",
+                           "numerics.stepping=geometric", "--set", "numerics.n_steps=400000",
+                           *values, "--out", str(out), "--quiet"],
+                          capture_output=True, text=True, env=fresh_env(), timeout=300)
+    assert proc.returncode == 3, proc.stderr
+    words = one_sentence(proc.stderr)
+    assert "no step was accepted over" in words and "the run has stalled" in words
+    res = gelswell.SwellingResult.load(out)
+    assert not res.complete

@@ -233,9 +233,10 @@ def march(schedule: Schedule, stepper: Stepper, listener: Listener, counts: Coun
     else:
         tau, last_output = float(start["tau"]), float(start["last_snapshot"])
         next_output, k0 = int(start["next_output"]), int(start["k"]) + 1
+    watch = _GridWatch(counts)
     for k in range(k0, len(grid)):
         th = 1.0 if k <= schedule.n_startup else schedule.theta
-        tau, merged = _grid_step(schedule, k, tau, th, stepper, listener, counts)
+        tau, merged = _grid_step(schedule, k, tau, th, stepper, listener, counts, watch)
         if merged:
             continue
         due = False
@@ -252,7 +253,37 @@ def march(schedule: Schedule, stepper: Stepper, listener: Listener, counts: Coun
     return tau
 
 
-def _grid_step(schedule, k, tau, th, stepper, listener, counts):
+class _GridWatch:
+    """The stall rule of geometric steps: the run gives up when no step has been accepted
+    for :data:`STALL_S` of wall time (and :data:`STALL_STEPS` times its slowest attempt)
+    over at least :data:`STALL_ATTEMPTS` attempts (a first step that no grid time after it
+    solves, merged from one grid time to the next, made no step in 200 s before)."""
+
+    def __init__(self, counts):
+        self.counts, self.steps = counts, counts.steps
+        self.mark = self.last = clock()
+        self.attempts, self.slowest = 0, 0.0
+
+    def attempt(self, tau, dt, listener) -> None:
+        """Called as each attempt starts."""
+        from gelswell.errors import SolverFailure
+        now = clock()
+        if self.attempts:
+            self.slowest = max(self.slowest, now - self.last)
+        self.last = now
+        if self.counts.steps > self.steps:      # a step was accepted since the mark
+            self.steps, self.mark, self.attempts = self.counts.steps, now, 1
+            return
+        self.attempts += 1
+        waited = now - self.mark
+        if waited >= max(STALL_S, STALL_STEPS * self.slowest) \
+                and self.attempts > STALL_ATTEMPTS:
+            raise SolverFailure(listener.give_up(
+                tau, dt, f"no step was accepted over {waited:.0f} s of wall time and "
+                f"{self.attempts - 1} step attempts: " + STALLED))
+
+
+def _grid_step(schedule, k, tau, th, stepper, listener, counts, watch=None):
     """The steps from ``tau`` to grid time ``k`` (halved on failure); (new tau, merged)."""
     from gelswell.errors import SolverFailure
     grid = schedule.grid
@@ -260,6 +291,8 @@ def _grid_step(schedule, k, tau, th, stepper, listener, counts):
     halvings = 0
     while tau < target * (1 - 1e-14):
         dt = min(target - tau, (target - float(grid[k - 1])) / 2**halvings)
+        if watch is not None:
+            watch.attempt(tau, dt, listener)
         th_step = 1.0 if counts.damped_from is not None else th
         try:
             outcome = stepper.solve_step(tau, dt, th_step, None, k < len(grid) // 4)
