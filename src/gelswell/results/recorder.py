@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gelswell import signals
 from gelswell.model import constitutive as cl
 from gelswell.results.result import SERIES, SwellingResult
 
@@ -39,22 +40,25 @@ class RunRecorder:
         membrane law) and ``extra`` ({series name: value}) are optional."""
         c, h = self.c, self.hist
         mix = float(cl.mu_mix(J_surface, c))
-        h["tau"].append(tau)
-        h["stretch"].append(stretch)
         if stress_Pa is None:
             stress_Pa = float(self.shape.surface_stress(stretch, c)) * self.unit
-        h["stress"].append(stress_Pa + 0.0)
-        for k, v in (extra or {}).items():
-            # a series the earlier rows lack (a checkpoint of an older version): NaN there
-            h.setdefault(k, [float("nan")] * (len(h["tau"]) - 1)).append(v)
-        h["uptake"].append(uptake)
-        h["flux"].append(flux_integral)
-        h["osm"].append(mix / c.n)
-        h["pore"].append(-mix / c.n)  # mu = 0 at the surface: p = -mu_mix
+        row = {"tau": tau, "stretch": stretch, "stress": stress_Pa + 0.0, "uptake": uptake,
+               "flux": flux_integral, "osm": mix / c.n,
+               "pore": -mix / c.n,      # mu = 0 at the surface: p = -mu_mix
+               **(extra or {})}
+        n = len(h["tau"])
+        # the whole row or none of it: a signal inside would leave series of unequal lengths
+        with signals.deferred():
+            for k, v in row.items():
+                if k not in h:
+                    # a series the earlier rows lack (a checkpoint of an older version)
+                    h[k] = [float("nan")] * n
+                h[k].append(v)
 
     def snapshot(self, tau: float, profiles: dict) -> None:
-        self.prof_tau.append(tau)
-        self.prof_data.append(profiles)
+        with signals.deferred():
+            self.prof_tau.append(tau)
+            self.prof_data.append(profiles)
 
     def values(self, name: str) -> list:
         """The recorded values of the series ``name`` (``tau``, ``stretch``, ...)."""
