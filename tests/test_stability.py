@@ -246,3 +246,27 @@ def test_cli_reports_the_windows(tmp_path, capsys):
                           "--set", "numerics.fd_points=60"], capsys)
     assert rc == 0
     assert "exceeds the creasing threshold 2.4" in out
+
+
+@pytest.mark.slow
+def test_a_window_end_between_sparse_stored_times_is_flagged(tmp_path, capsys):
+    """At the default 12 profiles the free bead's drained window ends at 0.21 h by the
+    interpolation between stored times 0.13 and 0.46 h; with 200 profiles at 0.176 h.
+    The analysis reports the bracket (window_end_brackets_h, window_end_resolution) and the
+    CLI says by how much the end may be off; the 200-profile end lies inside the sparse
+    bracket, whose own (log-spaced profiles, 11 % apart) is 6.7 % wide.  Four modes up to
+    the shortest (the drained end is the face's short-wave one) keep it quick."""
+    from gelswell.studies.stability import analyse
+    modes = [10.0, 100.0, 1000.0, 2000.0]
+    sparse = gelswell.simulate(preset("free"), hours=20)
+    dense = gelswell.simulate(preset("free").with_values({"numerics.n_profiles": 200}),
+                              hours=20)
+    a = analyse(sparse, modes).onset("drained")
+    b = analyse(dense, modes).onset("drained")
+    (lo, hi), = a["window_end_brackets_h"]
+    assert a["window_end_resolution"] > 0.5
+    assert lo < b["windows_h"][0][1] < hi
+    assert b["window_end_resolution"] < 0.1
+    sparse.save(tmp_path / "r")
+    rc, out, _ = run_cli(["stability", str(tmp_path / "r"), "--no-figure"], capsys)
+    assert rc == 0 and "drained: the stored times bracket the window's end only between" in out

@@ -35,6 +35,10 @@ def add(subparsers) -> None:
     q.set_defaults(func=cmd_stability)
 
 
+#: a window end bracketed by stored times wider than this fraction of it is flagged
+WINDOW_RESOLUTION = 0.02
+
+
 def _modes(text):
     if text is None:
         return None
@@ -105,5 +109,14 @@ def cmd_stability(args) -> int:
         print(f"{lim}: unstable over {wins} h; onset {when}, critical {an.mode_name} = "
               f"{on['mode']:g}, wavelength {_length(on['wavelength_dry_m'])} dry, "
               f"{_length(on['wavelength_current_m'])} swollen")
+    for lim in limits:
+        on = an.onset(lim)
+        res_ = on.get("window_end_resolution", 0.0)
+        if res_ > WINDOW_RESOLUTION:
+            b = max(on["window_end_brackets_h"], key=lambda x: (x[1] - x[0]) / x[1])
+            print(f"{lim}: the stored times bracket the window's end only between {b[0]:.3g} "
+                  f"and {b[1]:.3g} h ({100 * res_:.0f} % of the later): the end may be off by "
+                  "up to that; a run with more profiles (numerics.n_profiles) gives a sharper "
+                  "end")
     print("outputs: " + ", ".join(p.name for p in paths) + f" in {out}/")
     return 0

@@ -59,6 +59,26 @@ def windows(t, r, threshold: float) -> list[list[float | None]]:
     return out
 
 
+def window_brackets(t, r, threshold: float) -> list[list]:
+    """For each window of :func:`windows`, the stored times that bracket its start and its
+    end, ``[[t_before, t_after], [t_before, t_after] or None]`` (the start of a window open
+    at the first time: ``[t0, t0]``): the crossings lie somewhere between them, and the
+    linear interpolation of :func:`windows` is only a guess within."""
+    t, r = np.asarray(t, dtype=float), np.asarray(r, dtype=float)
+    above = r > threshold
+    out: list[list] = []
+    start = None
+    for i in range(len(t)):
+        if above[i] and start is None:
+            start = [float(t[0]), float(t[0])] if i == 0 else [float(t[i - 1]), float(t[i])]
+        elif not above[i] and start is not None:
+            out.append([start, [float(t[i - 1]), float(t[i])]])
+            start = None
+    if start is not None:
+        out.append([start, None])
+    return out
+
+
 def _crossing(t0, t1, r0, r1, level) -> float:
     if r1 == r0:
         return float(t1)

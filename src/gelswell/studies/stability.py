@@ -81,6 +81,14 @@ class StabilityAnalysis:
                      "least_margin_h": float(self.time_h[int(np.argmin(worst))])}
         if not win:
             return out
+        from gelswell.model.stability import window_brackets
+        # how well the stored times bracket each window end: the interpolated end lies
+        # somewhere in [before, after]; its relative width is what the end may be off by
+        brackets = window_brackets(self.time_h, -worst, 0.0)
+        ends = [b[1] for b in brackets if b[1] is not None]
+        out["window_end_brackets_h"] = ends
+        out["window_end_resolution"] = max(
+            ((after - before) / after for before, after in ends), default=0.0)
         i = int(np.argmax(worst < 0))
         j = int(np.argmin(m[i]))
         positive = self.time_h[self.time_h > 0]
