@@ -464,3 +464,22 @@ def test_a_geometric_run_that_makes_no_step_stops_as_stalled(tmp_path, values):
     assert "no step was accepted over" in words and "the run has stalled" in words
     res = gelswell.SwellingResult.load(out)
     assert not res.complete
+
+
+@pytest.mark.parametrize("factor", [1000.0, 1e-3])
+def test_a_mesh_in_other_units_is_refused(tmp_path, capsys, factor):
+    """A mesh is drawn in units of geometry.a: the committed sphere scaled to millimetres (its
+    bath at 1000) failed in Newton at t = 0 with advice about time steps; it, and the same in
+    micrometres' inverse, are refused before computing, with the factor to rescale by."""
+    import meshio
+    from pathlib import Path
+    m = meshio.read(str(Path(__file__).resolve().parent.parent / "meshes"
+                        / "sphere-axisymmetric-coarse.msh"))
+    m.points = m.points * factor
+    path = tmp_path / "scaled.msh"
+    meshio.write(str(path), m, file_format="gmsh22")
+    rc, _, err = run_cli(["run", "--preset", "free", "--set", "material.J0=15", "--set",
+                          "geometry.shape=axisymmetric", "--set", f"geometry.mesh={path}",
+                          "--out", str(tmp_path / "o")], capsys)
+    words = one_sentence(err)
+    assert rc == 2 and "drawn in units of geometry.a" in words and f"{factor:.4g}" in words

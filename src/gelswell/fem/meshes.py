@@ -99,6 +99,7 @@ def examine(path: Path, shape) -> dict:
     if tdim == 2 and pts[:, 0].min() < -1e-12:
         raise ParameterError(f"geometry.mesh = {str(path)!r} reaches x = r < 0: an "
                              "axisymmetric mesh lies at r = x >= 0.")
+    _check_scale(path, pts, facets[values == names["bath"]])
     known = {tuple(sorted(f)) for f, v in zip(facets, values) if v in names.values()}
     missing = _boundary_facets(cells, tdim) - known
     if missing:
@@ -107,6 +108,26 @@ def examine(path: Path, shape) -> dict:
                              "one of " + ", ".join(shape.allowed()) + ".")
     return {"points": pts, "cells": cells, "facets": facets, "values": values,
             "names": names, "tdim": tdim, "cell_type": cell_t, "facet_type": facet_t}
+
+
+#: a bath farther from the origin than this (or nearer, its inverse) in units of a mesh's
+#: length unit, geometry.a, is refused as a mesh drawn in other units
+SCALE_LIMIT = 100.0
+
+
+def _check_scale(path: Path, pts: np.ndarray, bath: np.ndarray) -> None:
+    """A mesh is drawn in units of geometry.a (the committed ones: the unit sphere's size);
+    one whose bath lies at 1000 (a sphere in millimetres) failed in Newton at t = 0 with
+    advice about the time step."""
+    if bath.size == 0:
+        return
+    reach = float(np.max(np.linalg.norm(pts[np.unique(bath)], axis=1)))
+    if not 1.0 / SCALE_LIMIT <= reach <= SCALE_LIMIT:
+        raise ParameterError(
+            f"geometry.mesh = {str(path)!r} has its bath up to {reach:.4g} from the origin, "
+            "but a mesh is drawn in units of geometry.a (the dry size; the committed sphere "
+            f"has its bath at 1): rescale it by 1/{reach:.4g} (for a mesh in other units) and "
+            "set geometry.a to the size it stands for.")
 
 
 def _check_cells(path: Path, pts: np.ndarray, cells: np.ndarray, tdim: int) -> None:
