@@ -471,8 +471,9 @@ def test_a_mesh_in_other_units_is_refused(tmp_path, capsys, factor):
     """A mesh is drawn in units of geometry.a: the committed sphere scaled to millimetres (its
     bath at 1000) failed in Newton at t = 0 with advice about time steps; it, and the same in
     micrometres' inverse, are refused before computing, with the factor to rescale by."""
-    import meshio
     from pathlib import Path
+
+    import meshio
     m = meshio.read(str(Path(__file__).resolve().parent.parent / "meshes"
                         / "sphere-axisymmetric-coarse.msh"))
     m.points = m.points * factor
