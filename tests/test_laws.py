@@ -246,3 +246,44 @@ def test_a_taken_name_is_refused():
         laws.register(Other())
     with pytest.raises(ParameterError, match="an instance of"):
         laws.register(object(), "mixing")
+
+
+class _DchiFiveTimes(laws.PaperMixing):
+    """The probe's law: chi of the paper, its dchi five times too large."""
+    name = "dchi-five-times"
+
+    def dchi(self, J, c):
+        return 5 * super().dchi(J, c)
+
+
+class _Stiff(laws.NeoHookean):
+    """A variant: a network whose volumetric stress is not its energy's (a sign slip)."""
+    name = "sign-slip"
+
+    def volumetric(self, I1, J, c):
+        return c.n / J
+
+
+class _Membrane(laws.PaperMembrane):
+    """A membrane whose energy_dl1 is half its energy's derivative."""
+    name = "half-dl1"
+
+    def energy_dl1(self, l1, l2, k):
+        return 0.5 * super().energy_dl1(l1, l2, k)
+
+
+@pytest.mark.parametrize("law,kind,what", [(_DchiFiveTimes(), "mixing", "its dchi at J"),
+                                           (_Stiff(), "network", "its volumetric at"),
+                                           (_Membrane(), "membrane", "its energy_dl1 at")])
+def test_a_law_whose_derivatives_are_not_its_functions_is_refused(law, kind, what):
+    """A user's law is checked when it is registered (or imported as module:attribute): its
+    derivatives against a complex step of the function they derive.  The probe's mixing law
+    with dchi 5x too large was accepted, and run and equilibrium agreed on 3.7517 while its
+    own chi gives 3.1886; it is refused in one sentence, as are a network and a membrane
+    variant.  The built-in laws pass the same check."""
+    with pytest.raises(ParameterError, match=what) as exc:
+        laws.register(law, kind)
+    assert "inconsistent" in str(exc.value) and "\n" not in str(exc.value)
+    assert law.name not in laws.names(kind)
+    for name in laws.names(kind):
+        laws.check(laws.get(name, kind), kind)

@@ -364,7 +364,75 @@ def register(law, kind: str = "permeability") -> None:
     if known is not None and known is not law:
         raise ParameterError(f"the {kind} law name {law.name!r} is taken: choose another "
                              "name.")
+    if known is None:
+        check(law, kind)
     _REGISTRY[kind][law.name] = law
+
+
+def _derivative(f, x: float) -> tuple[float, bool]:
+    """(df/dx at x, by complex step): a complex step where ``f`` takes complex values, else
+    a central difference (False)."""
+    h = 1e-30
+    try:
+        v = complex(f(complex(x, h)))
+        if v.imag != 0.0 or v.real != v.real:
+            return v.imag / h, True
+    except (TypeError, ValueError, OverflowError):
+        pass
+    d = 1e-6 * max(abs(x), 1.0)
+    return (float(f(x + d)) - float(f(x - d))) / (2 * d), False
+
+
+def check(law, kind: str) -> None:
+    """Refuse a law whose derivatives are not those of its function, compared at a few states
+    with a complex step (a central difference for a law that takes no complex values): a
+    mixing law's dchi and d2chi, a network's shear (2 dW/dI1) and volumetric (dW/dJ), a
+    membrane's energy_dl1 and energy_invariants.  A mixing law with dchi 5 times too large
+    ran and gave a wrong equilibrium (3.75 against its chi's 3.19)."""
+    import numpy as np
+
+    from gelswell.model import constitutive as cl
+    from gelswell.model.parameters import Parameters
+    c = cl.Coefficients.from_parameters(Parameters())
+    tests = []       # (what, where, the law's value, the function, the point)
+    if kind == "mixing":
+        for J in (1.05, 1.5, 3.0, 10.0, 30.0):
+            tests.append(("dchi", f"J = {J:g}", law.dchi(J, c), lambda x: law.chi(x, c), J))
+            tests.append(("d2chi", f"J = {J:g}", law.d2chi(J, c),
+                          lambda x: law.dchi(x, c), J))
+    elif kind == "network":
+        for J in (1.02, 1.5, 3.0, 10.0):
+            I1 = 1.2 * 3.0 * J ** (2.0 / 3.0)
+            where = f"I1 = {I1:.4g}, J = {J:g}"
+            tests.append(("shear / 2", where, law.shear(I1, J, c) / 2,
+                          lambda x, J=J: law.energy(x, J, c), I1))
+            tests.append(("volumetric", where, law.volumetric(I1, J, c),
+                          lambda x, I1=I1: law.energy(I1, x, c), J))
+    elif kind == "membrane":
+        k = 0.01
+        for l1, l2 in ((1.1, 1.3), (1.5, 1.2), (2.0, 2.0)):
+            where = f"(l1, l2) = ({l1:g}, {l2:g})"
+            tests.append(("energy_dl1", where, law.energy_dl1(l1, l2, k),
+                          lambda x, l2=l2: law.energy(x, l2, k), l1))
+            w, wi = float(law.energy(l1, l2, k)), float(law.energy_invariants(
+                l1**2 + l2**2, l1 * l2, k))
+            if not abs(w - wi) <= 1e-9 * max(abs(w), 1e-300):
+                raise ParameterError(
+                    f"the membrane law {law.name!r} is inconsistent: its energy_invariants at "
+                    f"{where} is {wi:.6g}, its energy {w:.6g}; they must be the same energy.")
+    for what, where, value, f, x in tests:
+        try:
+            value = float(np.real(value))
+            d, exact = _derivative(f, x)
+        except NotImplementedError:
+            continue          # a law that defines its terms in closed form instead
+        tol = (1e-7 if exact else 1e-4) * max(abs(d), abs(value), 1e-8)
+        if not abs(value - d) <= tol:
+            raise ParameterError(
+                f"the {kind} law {law.name!r} is inconsistent: its {what} at {where} is "
+                f"{value:.6g}, but the derivative of the function it derives is {d:.6g} there "
+                f"({'a complex step' if exact else 'a central difference'}); a law's "
+                "derivatives must be those of its function (docs/model.md section 3).")
 
 
 def names(kind: str = "permeability") -> tuple[str, ...]:
@@ -387,6 +455,7 @@ def get(name: str, kind: str = "permeability"):
         if not isinstance(law, _BASES[kind]):
             raise ParameterError(f"{_KEYS[kind]} = {name!r} is no {kind} law (an instance "
                                  f"of gelswell.model.laws.{_BASES[kind].__name__}).")
+        check(law, kind)
         table[name] = law
         return law
     raise ParameterError(f"{_KEYS[kind]} = {name!r} is not allowed: choose one of "
@@ -396,4 +465,5 @@ def get(name: str, kind: str = "permeability"):
 
 __all__ = ["Permeability", "PaperPermeability", "Mixing", "PaperMixing", "Network",
            "NeoHookean", "MembraneLaw",
-           "NoMembrane", "PaperMembrane", "ThinShell", "register", "names", "get", "ops"]
+           "NoMembrane", "PaperMembrane", "ThinShell", "register", "names", "get", "ops",
+           "check"]
