@@ -4,13 +4,15 @@ volume, from the paper's near-dry start (J0 = 1.02), on axisymmetric and on 3-D 
 
 Run as::
 
-    .venv/bin/python demos/bead_shapes.py [--out DIR] [--figures DIR] [--hours H] [--no-3d]
+    .venv/bin/python demos/bead_shapes.py [--out DIR] [--figures DIR] [--hours H] [--with-3d]
 
 (default ``--out results/demos/bead_shapes``, ``--figures docs/figures``, ``--hours 20``).  Each
 gel runs with the default numerics (serial); a case whose ``DIR/<case>/summary.json`` holds a
 complete run to the end time is read back instead of run again.  The meshes are the
-committed ``*-axisymmetric`` and ``*-octant`` ones (meshes/README.md; the 3-D ones are the
-octants of the same solids, their axis of symmetry along z).
+committed ``*-axisymmetric`` ones and, with ``--with-3d``, the ``*-octant`` ones
+(meshes/README.md; the octants of the same solids, their axis of symmetry along z).  In 3-D
+only the sphere's octant runs from the near-dry jump so far (215 s); the spheroid's octant
+sat at its first step for over 6 minutes (docs/meshes.md).
 
 It writes ``bead-shapes-stress.png``: the bath's normal true stress at the pole (where the
 axis of symmetry leaves the bath) and at the equator against time, solid the axisymmetric
@@ -69,12 +71,12 @@ def main(argv=None) -> None:
     ap.add_argument("--out", type=Path, default=Path("results/demos/bead_shapes"))
     ap.add_argument("--figures", type=Path, default=Path("docs/figures"))
     ap.add_argument("--hours", type=float, default=20.0)
-    ap.add_argument("--no-3d", action="store_true", help="the axisymmetric runs only")
+    ap.add_argument("--with-3d", action="store_true", help="the 3-D octants too")
     a = ap.parse_args(argv)
     if not a.hours > 0:
         raise SystemExit(f"bead_shapes.py: --hours {a.hours!r} is not allowed: it must be "
                          "positive.")
-    kinds = ("axisymmetric",) if a.no_3d else ("axisymmetric", "solid")
+    kinds = ("axisymmetric", "solid") if a.with_3d else ("axisymmetric",)
     runs = {}
     for shape, meshes in SHAPES.items():
         for kind, mesh in zip(("axisymmetric", "solid"), meshes):
@@ -115,7 +117,7 @@ def main(argv=None) -> None:
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / "bead_shapes.csv").write_text(
         "\n".join(",".join(r) for r in [head, *rows]) + "\n")
-    if not a.no_3d:
+    if a.with_3d:
         print("largest |axisymmetric - 3-D| from 0.1 h (MPa), pole and equator:")
         for shape in SHAPES:
             ax_, so = runs[shape, "axisymmetric"], runs[shape, "solid"]

@@ -144,3 +144,4 @@ def test_own_mesh_from_a_gmsh_script_serial_and_mpi(tmp_path):
     assert 2.7 < lam < 3.3     # J0 = 20 (stretch 2.71) swells towards the free root 3.19
     parallel = run([DEMOS / "own_mesh.py", tmp_path / "p"], tmp_path, mpi=2)
     assert parallel.splitlines()[:2] == serial.splitlines()[:2]
+
