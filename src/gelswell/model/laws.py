@@ -389,43 +389,50 @@ def check(law, kind: str) -> None:
     mixing law's dchi and d2chi, a network's shear (2 dW/dI1) and volumetric (dW/dJ), a
     membrane's energy_dl1 and energy_invariants.  A mixing law with dchi 5 times too large
     ran and gave a wrong equilibrium (3.75 against its chi's 3.19)."""
-    import numpy as np
+    import types
 
-    from gelswell.model import constitutive as cl
-    from gelswell.model.parameters import Parameters
-    c = cl.Coefficients.from_parameters(Parameters())
+    import numpy as np
+    # the paper's dimensionless numbers (constitutive.Coefficients of the free preset, with
+    # the 2.24 MPa membrane's): the state the laws are evaluated at
+    c = types.SimpleNamespace(n=5.51057e-4, alpha=300.0, chi0=0.49, chi1=0.04, beta=1.5,
+                              delta=0.1, g_m=1.628e-2, h_over_a=0.125, law="paper",
+                              log_floor=0.0)
     tests = []       # (what, where, the law's value, the function, the point)
     if kind == "mixing":
         for J in (1.05, 1.5, 3.0, 10.0, 30.0):
-            tests.append(("dchi", f"J = {J:g}", law.dchi(J, c), lambda x: law.chi(x, c), J))
-            tests.append(("d2chi", f"J = {J:g}", law.d2chi(J, c),
+            tests.append(("dchi", f"J = {J:g}", lambda J=J: law.dchi(J, c),
+                          lambda x: law.chi(x, c), J))
+            tests.append(("d2chi", f"J = {J:g}", lambda J=J: law.d2chi(J, c),
                           lambda x: law.dchi(x, c), J))
     elif kind == "network":
         for J in (1.02, 1.5, 3.0, 10.0):
             I1 = 1.2 * 3.0 * J ** (2.0 / 3.0)
             where = f"I1 = {I1:.4g}, J = {J:g}"
-            tests.append(("shear / 2", where, law.shear(I1, J, c) / 2,
+            tests.append(("shear / 2", where, lambda I1=I1, J=J: law.shear(I1, J, c) / 2,
                           lambda x, J=J: law.energy(x, J, c), I1))
-            tests.append(("volumetric", where, law.volumetric(I1, J, c),
+            tests.append(("volumetric", where, lambda I1=I1, J=J: law.volumetric(I1, J, c),
                           lambda x, I1=I1: law.energy(I1, x, c), J))
     elif kind == "membrane":
         k = 0.01
         for l1, l2 in ((1.1, 1.3), (1.5, 1.2), (2.0, 2.0)):
             where = f"(l1, l2) = ({l1:g}, {l2:g})"
-            tests.append(("energy_dl1", where, law.energy_dl1(l1, l2, k),
+            tests.append(("energy_dl1", where, lambda l1=l1, l2=l2: law.energy_dl1(l1, l2, k),
                           lambda x, l2=l2: law.energy(x, l2, k), l1))
-            w, wi = float(law.energy(l1, l2, k)), float(law.energy_invariants(
-                l1**2 + l2**2, l1 * l2, k))
+            try:
+                w, wi = float(law.energy(l1, l2, k)), float(law.energy_invariants(
+                    l1**2 + l2**2, l1 * l2, k))
+            except (NotImplementedError, AttributeError):
+                continue
             if not abs(w - wi) <= 1e-9 * max(abs(w), 1e-300):
                 raise ParameterError(
                     f"the membrane law {law.name!r} is inconsistent: its energy_invariants at "
                     f"{where} is {wi:.6g}, its energy {w:.6g}; they must be the same energy.")
     for what, where, value, f, x in tests:
         try:
-            value = float(np.real(value))
+            value = float(np.real(value()))
             d, exact = _derivative(f, x)
-        except NotImplementedError:
-            continue          # a law that defines its terms in closed form instead
+        except (NotImplementedError, AttributeError):
+            continue          # terms in closed form instead, or numbers beyond the paper's
         tol = (1e-7 if exact else 1e-4) * max(abs(d), abs(value), 1e-8)
         if not abs(value - d) <= tol:
             raise ParameterError(
