@@ -484,3 +484,38 @@ def test_a_mesh_in_other_units_is_refused(tmp_path, capsys, factor):
                           "--out", str(tmp_path / "o")], capsys)
     words = one_sentence(err)
     assert rc == 2 and "drawn in units of geometry.a" in words and f"{factor:.4g}" in words
+
+
+class _SignalOnAppend(list):
+    """A series that receives SIGTERM while a value is appended to it."""
+
+    def append(self, value):
+        import os
+        import signal
+        os.kill(os.getpid(), signal.SIGTERM)
+        super().append(value)
+
+
+@pytest.mark.parametrize("where", ["uptake", "stretch_axis"])
+def test_a_signal_inside_the_recorder_leaves_its_series_whole(where):
+    """A SIGTERM that lands while the recorder appends a time level (the probe's IndexError
+    in stability.windows: series of unequal lengths) is deferred to the row's end: every
+    series has the row, then RunInterrupted.  ``stretch_axis``: a series of the extra ones."""
+    from gelswell import signals
+    from gelswell.errors import RunInterrupted
+    from gelswell.geometry.radial import shape_of
+    from gelswell.model.presets import preset
+    from gelswell.results.recorder import RunRecorder
+    p = preset("free")
+    rec = RunRecorder(p, "fem", 1.0, 3.19, shape_of(p))
+    extra = {"stretch_axis": 1.0}
+    rec.record(0.0, 1.0066, 1.02, 0.0, 0.0, extra=extra)
+    rec.hist[where] = _SignalOnAppend(rec.hist[where])
+    restore = signals.install()
+    try:
+        with pytest.raises(RunInterrupted):
+            rec.record(1.0, 1.5, 5.0, 0.3, 0.3, extra=extra)
+    finally:
+        restore()
+    assert len({len(v) for v in rec.hist.values()}) == 1
+    assert rec.values("tau") == [0.0, 1.0]

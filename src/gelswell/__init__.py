@@ -6,7 +6,7 @@ displacement / chemical-potential problem, and cross-checked by a reduced finite
 solver and the exact equilibrium.  The model: docs/model.md; the map of the code:
 docs/design.md.
 """
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 from gelswell.api import simulate
 from gelswell.errors import ParameterError, SolverFailure
