@@ -370,10 +370,20 @@ def ramp_run(tmp_path_factory):
 
 @pytest.mark.slow
 def test_grid_convergence_of_a_run(ramp_run):
-    """The onset times change by less than 1 % between the two finest analysis grids, and
-    the critical modes are the same."""
+    """The modes' onset times change by less than 1 % between the two finest analysis grids,
+    by less than between the two coarser ones, and the critical modes are the same (the
+    face's short-wave limit, which has no grid, left out: with it the onsets at 12 and 24
+    elements are the limit's, and 48's within 1.2e-4 of it)."""
     modes = ls.default_modes("sphere", 20)
-    ons = {E: st.analyse(ramp_run, modes, elements=E).summary()["limits"] for E in (12, 24, 48)}
+    ons = {}
+    for E in (12, 24, 48):
+        an = st.analyse(ramp_run, modes, elements=E)
+        with_face = an.summary()["limits"]
+        an.face_margin = None
+        ons[E] = an.summary()["limits"]
+        for lim in ls.LIMITS:
+            assert with_face[lim]["onset_h"] <= ons[E][lim]["onset_h"] + 1e-12
+            assert with_face[lim]["onset_h"] == pytest.approx(ons[E][lim]["onset_h"], rel=1e-2)
     for lim in ls.LIMITS:
         t = [ons[E][lim]["onset_h"] for E in (12, 24, 48)]
         assert all(x is not None for x in t)

@@ -266,6 +266,9 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
     # mode's wavenumber, which is k -> infinity for a bare face, whose margin has no length)
     face_margin = {lim: np.empty(len(times)) for lim in limits}
     k_short = wavenumber(shape, float(np.max(modes)), axial_k)
+    # the waves of the modes' family: a cylinder's hoop modes without an axial k run along
+    # its first in-plane direction only (local_rule's ``along = "a"``)
+    along = "a" if shape == "cylinder" and not axial_k else "both"
     unit = params.material.stress_unit
     dirs = desc.directions
     for i in range(len(times)):
@@ -282,7 +285,7 @@ def analyse(result, modes=None, *, limits=LIMITS, elements: int = 24, axial_k: f
         face = np.array([at[d][-1] for d in dirs], dtype=float)
         ratio[i] = face[0] / min(face[1], face[2])
         in_plane[i] = face[1], face[2]
-        local = half_space_margins(face, float(sigma[-1]), c, k_short)
+        local = half_space_margins(face, float(sigma[-1]), c, k_short, along)
         for lim in limits:
             face_margin[lim][i] = local[lim]
         for j, m in enumerate(ms):
