@@ -61,6 +61,7 @@ class MeshPost:
         self.f_stress = compat.form(self.sigma_nn * wgt * ds)
         self.ratio = self._stretch_ratio(u)
         self._lumping_setup(u, ds)
+        self._sphere_setup()
         self._points_setup()
         self._fields_setup(u, mu, p, c)
         self.coord = None
@@ -295,12 +296,16 @@ class MeshPost:
             else np.inf
         return allreduce(self.comm, local, MPI.MIN)
 
-    def bath_is_unit_sphere(self, tol: float = 1e-6) -> bool:
+    def bath_is_unit_sphere(self) -> bool:
         """Whether every bath vertex lies on the unit sphere |X| = 1 (dry, units of a): a
-        sphere's mesh, whose exact final state in a membrane is the 1-D sphere's."""
-        X = self.V1.tabulate_dof_coordinates()[self.on_bath]
+        sphere's mesh, whose exact final state in a membrane is the 1-D sphere's (found at
+        the set-up, on every rank: the end of a run asks on rank 0 alone)."""
+        return self._on_unit_sphere
+
+    def _sphere_setup(self, tol: float = 1e-6) -> None:
+        X = self.x1[self.on_bath]
         local = float(np.max(np.abs(np.linalg.norm(X, axis=1) - 1.0))) if len(X) else 0.0
-        return allreduce(self.comm, local, MPI.MAX) <= tol
+        self._on_unit_sphere = allreduce(self.comm, local, MPI.MAX) <= tol
 
     def layer_depth(self) -> float:
         """The depth (units of a) of the swollen surface layer: the excess swelling over the
