@@ -6,7 +6,9 @@ temporary files (docs/robustness.md).
 
 The FEM run is the free preset on geometric steps (numerics.n_steps = 400000, as the probe
 that found a signal landing inside the recorder), the FD run the same with the fd solver.
-Each run is signalled after a uniformly random delay between 0.2 s and 6 s after it starts.
+Each run is signalled after a uniformly random delay between 0.2 s and 6 s after it starts
+(in the first half second Python is still starting: the default action ends it, status -15,
+143 in a shell, and it must leave no folder).
 Prints one line per run and a summary; exit 1 if any run ends otherwise.
 """
 from __future__ import annotations
@@ -30,7 +32,12 @@ RUNS = {
 
 
 def check(folder: Path, rc: int) -> str | None:
-    """What is wrong with the interrupted run in ``folder``, or None."""
+    """What is wrong with the interrupted run in ``folder``, or None.  A process that the
+    signal ends while Python is still starting (before gelswell's handler is installed) is
+    killed by the default action: status -15, which a shell reports as 143; it must have
+    left no folder, since it made none."""
+    if rc == -signal.SIGTERM and not folder.exists():
+        return None
     if rc != 143:
         return f"status {rc}"
     left = [p.name for p in folder.iterdir() if p.name.endswith(".tmp")] if folder.exists() \
@@ -65,7 +72,7 @@ def main(argv=None) -> int:
     ap.add_argument("--most", type=float, default=6.0, help="the longest delay (s)")
     a = ap.parse_args(argv)
     rng = random.Random(a.seed)
-    bad = 0
+    bad = early = 0
     with tempfile.TemporaryDirectory() as tmp:
         for solver in a.solvers.split(","):
             for i in range(a.count):
@@ -87,13 +94,16 @@ def main(argv=None) -> int:
                 if wrong is not None and "Traceback" in err:
                     wrong += " (a traceback)"
                 bad += wrong is not None
+                early += wrong is None and rc < 0
                 print(f"{solver} {i:3d} after {delay:.2f} s: "
-                      + ("ok" if wrong is None else f"WRONG: {wrong}"), flush=True)
+                      + ("ok" if wrong is None and rc > 0 else
+                         "ok, killed before its run began (-15, no folder)" if wrong is None
+                         else f"WRONG: {wrong}"), flush=True)
                 if wrong is not None:
                     print(err[-2000:], flush=True)
     total = a.count * len(a.solvers.split(","))
     print(f"{total - bad} of {total} runs ended with 143, a complete summary and no "
-          "temporary files")
+          f"temporary files ({early} of them killed before their run began, with no folder)")
     return 1 if bad else 0
 
 

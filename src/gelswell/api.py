@@ -7,6 +7,7 @@
 """
 from __future__ import annotations
 
+import contextlib
 import importlib
 import inspect
 import math
@@ -202,8 +203,21 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
                              + ", ".join(sorted(known)) + ".")
     if out_dir is not None:
         outdir.prepare(out_dir, need_bytes=_out_bytes(params, solver), comm=comm, take=True)
-    return module.solve(params, tau, seconds_per_tau=spt, out_dir=out_dir, progress=progress,
-                        comm=comm, ringing_check=True, **options)
+    with _unlocked_on_the_way_out(out_dir, comm):
+        return module.solve(params, tau, seconds_per_tau=spt, out_dir=out_dir,
+                            progress=progress, comm=comm, ringing_check=True, **options)
+
+
+@contextlib.contextmanager
+def _unlocked_on_the_way_out(out_dir, comm):
+    """The folder's lock is given back however the run ends: the run driver does so once it
+    runs, and this covers what comes before it (a SIGTERM while the solver is set up left
+    the lock, and nothing else, behind)."""
+    try:
+        yield
+    finally:
+        if out_dir is not None and (comm is None or comm.rank == 0):
+            outdir.unlock(out_dir)
 
 
 def resume(out_dir: str | Path, *, progress: bool = False, comm=None) -> SwellingResult:
@@ -219,6 +233,7 @@ def resume(out_dir: str | Path, *, progress: bool = False, comm=None) -> Swellin
     message = outdir.lock(out) if (comm is None or comm.rank == 0) else None
     if message:
         raise OutputError(message)
-    data = checkpoint.load(out)
-    module = importlib.import_module(SOLVERS[data["meta"]["solver"]])
-    return module.resume(out, data, progress=progress, comm=comm)
+    with _unlocked_on_the_way_out(out, comm):
+        data = checkpoint.load(out)
+        module = importlib.import_module(SOLVERS[data["meta"]["solver"]])
+        return module.resume(out, data, progress=progress, comm=comm)
