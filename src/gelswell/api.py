@@ -13,6 +13,7 @@ import inspect
 import math
 from pathlib import Path
 
+from gelswell import signals
 from gelswell.errors import OutputError, ParameterError
 from gelswell.model import equilibrium, stability, timescale
 from gelswell.model.parameters import Numerics, Parameters, require
@@ -191,7 +192,7 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
     check_run(params, solver, tau, spt)
     if solver == "fd":
         options.setdefault("n_points", params.numerics.fd_points)
-    module = importlib.import_module(SOLVERS[solver])
+    module = _import_solver(SOLVERS[solver])
     sig = inspect.signature(module.solve).parameters
     known = set(sig) - {"params", "tau_end", "seconds_per_tau", "out_dir", "progress", "comm",
                         "ringing_check"}
@@ -206,6 +207,14 @@ def simulate(params: Parameters, solver: str = "fem", *, t_end: float | None = N
     with _unlocked_on_the_way_out(out_dir, comm):
         return module.solve(params, tau, seconds_per_tau=spt, out_dir=out_dir,
                             progress=progress, comm=comm, ringing_check=True, **options)
+
+
+def _import_solver(name: str):
+    """The solver's module, imported with signals deferred: a SIGTERM inside the import of
+    DOLFINx's C++ extension came out as "ImportError: initialization failed", exit 1; it is
+    now a RunInterrupted once the import is done."""
+    with signals.deferred():
+        return importlib.import_module(name)
 
 
 @contextlib.contextmanager
@@ -235,5 +244,5 @@ def resume(out_dir: str | Path, *, progress: bool = False, comm=None) -> Swellin
         raise OutputError(message)
     with _unlocked_on_the_way_out(out, comm):
         data = checkpoint.load(out)
-        module = importlib.import_module(SOLVERS[data["meta"]["solver"]])
+        module = _import_solver(SOLVERS[data["meta"]["solver"]])
         return module.resume(out, data, progress=progress, comm=comm)
