@@ -25,6 +25,7 @@ from typing import Protocol
 
 import numpy as np
 
+from gelswell import signals
 from gelswell.errors import OutputError, RunInterrupted, SolverFailure
 from gelswell.results import RunRecorder, SwellingResult, checkpoint, outdir
 from gelswell.stepping import Counts, Schedule, Stepper, ringing_amplitude, run_loop
@@ -178,9 +179,17 @@ class Run:
         self.bar = Progress(self, progress)
         if hasattr(solver, "heartbeat"):     # the solver calls it at each Newton iteration
             solver.heartbeat = self.bar.tick
-        if self.out_dir is not None and self.root:
-            outdir.reserve(self.out_dir)
-        self.fields = self._open_fields(fields)
+        # a signal while the run's files are set up is kept for execute(), which saves the
+        # state at t = 0 and then stops (before, it left the files without a summary)
+        self._early: RunInterrupted | None = None
+        self.fields = None
+        try:
+            with signals.deferred():
+                if self.out_dir is not None and self.root:
+                    outdir.reserve(self.out_dir)
+                self.fields = self._open_fields(fields)
+        except RunInterrupted as exc:
+            self._early = exc
 
     def _barrier(self) -> None:
         if self.comm is not None and self.size > 1:
@@ -324,11 +333,13 @@ class Run:
     def execute(self, start: dict | None = None) -> SwellingResult | None:
         """March to the end time (from the checkpoint position ``start`` if given); the
         result on rank 0 (None elsewhere), saved to ``out_dir``."""
-        if start is None:
-            self.accepted_initial()
-        self.bar.open()
         marched = False
         try:
+            if start is None:
+                self.accepted_initial()
+            self.bar.open()
+            if self._early is not None:
+                raise self._early
             run_loop(self.schedule, self.solver, self, self.counts, start)
             marched = True
         except SolverFailure as exc:
