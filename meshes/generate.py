@@ -189,6 +189,47 @@ def _on_plane(gmsh, dim: int, tag: int, axis: int, tol: float) -> bool:
     return bool(np.all(np.abs(xyz[:, axis]) < 1e3 * tol))
 
 
+def _rectangle(out, name: str, width: float, height: float, groups: dict, size: float,
+               bath_size: float, grade_width: float, verbose: bool) -> dict:
+    """The 2-D mesh of the rectangle 0 <= x <= width, 0 <= y <= height; ``groups``: physical
+    name -> its sides (0 the bottom y = 0, 1 the right x = width, 2 the top, 3 the left
+    x = 0, the axis); graded toward the ``bath`` sides."""
+    with _gmsh_model(name, verbose) as gmsh:
+        geo = gmsh.model.geo
+        p = [geo.addPoint(x, y, 0) for x, y in ((0, 0), (width, 0), (width, height),
+                                                (0, height))]
+        sides = [geo.addLine(p[i], p[(i + 1) % 4]) for i in range(4)]
+        surface = geo.addPlaneSurface([geo.addCurveLoop(sides)])
+        geo.synchronize()
+        _tag_groups(gmsh, 2, [surface],
+                    {group: [sides[i] for i in which] for group, which in groups.items()})
+        _grade(gmsh, 2, [sides[i] for i in groups["bath"]], size, bath_size, grade_width)
+        return _mesh_and_write(gmsh, 2, out)
+
+
+def _octant_of(gmsh, solid: int, extent, out, size: float, bath_size: float,
+               grade_width: float) -> dict:
+    """The octant x, y, z >= 0 of the OCC volume ``solid`` (cut by a box of ``extent``, a
+    length or three, larger than the solid: no tangent faces), meshed by :func:`_octant`."""
+    occ = gmsh.model.occ
+    ex = (extent,) * 3 if isinstance(extent, (int, float)) else tuple(extent)
+    box = occ.addBox(0, 0, 0, *ex)
+    result, _ = occ.intersect([(3, solid)], [(3, box)])
+    occ.synchronize()
+    return _octant(gmsh, [tag for dim, tag in result if dim == 3], out, size, bath_size,
+                   grade_width)
+
+
+def _octant(gmsh, volumes: list, out, size: float, bath_size: float,
+            grade_width: float) -> dict:
+    """The 3-D mesh of ``volumes``: its faces on x, y, z = 0 the symmetry groups, the rest
+    the bath, graded toward it."""
+    groups = _classify_planar_faces(gmsh, 3, volumes)
+    _tag_groups(gmsh, 3, volumes, groups)
+    _grade(gmsh, 3, groups["bath"], size, bath_size, grade_width)
+    return _mesh_and_write(gmsh, 3, out)
+
+
 # --------------------------------------------------------------------------- the shapes
 
 def sphere_axisymmetric(out, size: float = 0.06, bath_size: float = 0.017,
@@ -234,16 +275,9 @@ def cylinder_axisymmetric(out, length: float = 4.0, size: float = 0.11, bath_siz
     Groups gel, bath (x = 1), axis (x = 0), symmetry_z (y = 0), held_z (the end y = L);
     graded toward the bath only.
     """
-    with _gmsh_model("cylinder-axisymmetric", verbose) as gmsh:
-        geo = gmsh.model.geo
-        p = [geo.addPoint(x, y, 0) for x, y in ((0, 0), (1, 0), (1, length), (0, length))]
-        sym, bath, end, axis = (geo.addLine(p[i], p[(i + 1) % 4]) for i in range(4))
-        surface = geo.addPlaneSurface([geo.addCurveLoop([sym, bath, end, axis])])
-        geo.synchronize()
-        _tag_groups(gmsh, 2, [surface], {"bath": [bath], "axis": [axis], "symmetry_z": [sym],
-                                         "held_z": [end]})
-        _grade(gmsh, 2, [bath], size, bath_size, grade_width)
-        return _mesh_and_write(gmsh, 2, out)
+    return _rectangle(out, "cylinder-axisymmetric", 1.0, length,
+                      {"bath": [1], "axis": [3], "symmetry_z": [0], "held_z": [2]},
+                      size, bath_size, grade_width, verbose)
 
 
 def sphere_octant(out, size: float = 0.21, bath_size: float = 0.06,
@@ -252,27 +286,16 @@ def sphere_octant(out, size: float = 0.21, bath_size: float = 0.06,
     with _gmsh_model("sphere-octant", verbose) as gmsh:
         occ = gmsh.model.occ
         ball = occ.addSphere(0, 0, 0, 1)
-        box = occ.addBox(0, 0, 0, 2, 2, 2)  # larger than the ball: no tangent faces
-        result, _ = occ.intersect([(3, ball)], [(3, box)])
-        occ.synchronize()
-        volumes = [tag for dim, tag in result if dim == 3]
-        groups = _classify_planar_faces(gmsh, 3, volumes)
-        _tag_groups(gmsh, 3, volumes, groups)
-        _grade(gmsh, 3, groups["bath"], size, bath_size, grade_width)
-        return _mesh_and_write(gmsh, 3, out)
+        return _octant_of(gmsh, ball, 2.0, out, size, bath_size, grade_width)
 
 
 def cube_octant(out, size: float = 0.7, bath_size: float = 0.2,
                 grade_width: float = GRADE_WIDTH, verbose: bool = False) -> dict:
     """The octant [0, 1]^3 of the cube [-1, 1]^3: gel, bath (x, y, z = 1), symmetry_x, _y, _z."""
     with _gmsh_model("cube-octant", verbose) as gmsh:
-        occ = gmsh.model.occ
-        volume = occ.addBox(0, 0, 0, 1, 1, 1)
-        occ.synchronize()
-        groups = _classify_planar_faces(gmsh, 3, [volume])
-        _tag_groups(gmsh, 3, [volume], groups)
-        _grade(gmsh, 3, groups["bath"], size, bath_size, grade_width)
-        return _mesh_and_write(gmsh, 3, out)
+        volume = gmsh.model.occ.addBox(0, 0, 0, 1, 1, 1)
+        gmsh.model.occ.synchronize()
+        return _octant(gmsh, [volume], out, size, bath_size, grade_width)
 
 
 def disc_axisymmetric(out, radius: float = 2.0, thickness: float = 0.5, size: float = 0.1,
@@ -283,17 +306,9 @@ def disc_axisymmetric(out, radius: float = 2.0, thickness: float = 0.5, size: fl
     bath (the top face y = thickness and the rim x = radius); graded toward the bath.  With a
     large radius over thickness its centre is the bonded layer of the 1-D ``slab`` (dry
     thickness = ``geometry.a`` times ``thickness``)."""
-    with _gmsh_model("disc-axisymmetric", verbose) as gmsh:
-        geo = gmsh.model.geo
-        p = [geo.addPoint(x, y, 0) for x, y in ((0, 0), (radius, 0), (radius, thickness),
-                                                (0, thickness))]
-        bottom, rim, top, axis = (geo.addLine(p[i], p[(i + 1) % 4]) for i in range(4))
-        surface = geo.addPlaneSurface([geo.addCurveLoop([bottom, rim, top, axis])])
-        geo.synchronize()
-        _tag_groups(gmsh, 2, [surface], {"bath": [rim, top], "axis": [axis],
-                                         "substrate": [bottom]})
-        _grade(gmsh, 2, [rim, top], size, bath_size, grade_width)
-        return _mesh_and_write(gmsh, 2, out)
+    return _rectangle(out, "disc-axisymmetric", radius, thickness,
+                      {"bath": [1, 2], "axis": [3], "substrate": [0]},
+                      size, bath_size, grade_width, verbose)
 
 
 def finite_cylinder_axisymmetric(out, radius: float = (2.0 / 3.0) ** (1.0 / 3.0),
@@ -305,16 +320,9 @@ def finite_cylinder_axisymmetric(out, radius: float = (2.0 / 3.0) ** (1.0 / 3.0)
     wide; the default radius (2/3)^(1/3) gives the unit sphere's volume).  Groups gel, bath
     (the side x = radius and the end y = half_length), axis (x = 0), symmetry_z (y = 0)."""
     L = radius if half_length is None else float(half_length)
-    with _gmsh_model("finite-cylinder-axisymmetric", verbose) as gmsh:
-        geo = gmsh.model.geo
-        p = [geo.addPoint(x, y, 0) for x, y in ((0, 0), (radius, 0), (radius, L), (0, L))]
-        sym, side, end, axis = (geo.addLine(p[i], p[(i + 1) % 4]) for i in range(4))
-        surface = geo.addPlaneSurface([geo.addCurveLoop([sym, side, end, axis])])
-        geo.synchronize()
-        _tag_groups(gmsh, 2, [surface], {"bath": [side, end], "axis": [axis],
-                                         "symmetry_z": [sym]})
-        _grade(gmsh, 2, [side, end], size, bath_size, grade_width)
-        return _mesh_and_write(gmsh, 2, out)
+    return _rectangle(out, "finite-cylinder-axisymmetric", radius, L,
+                      {"bath": [1, 2], "axis": [3], "symmetry_z": [0]},
+                      size, bath_size, grade_width, verbose)
 
 
 def spheroid_octant(out, aspect: float = 2.0, size: float = 0.21, bath_size: float = 0.06,
@@ -329,14 +337,7 @@ def spheroid_octant(out, aspect: float = 2.0, size: float = 0.21, bath_size: flo
         occ = gmsh.model.occ
         ball = occ.addSphere(0, 0, 0, 1)
         occ.dilate([(3, ball)], 0, 0, 0, b, b, c)
-        box = occ.addBox(0, 0, 0, 2 * max(b, c), 2 * max(b, c), 2 * max(b, c))
-        result, _ = occ.intersect([(3, ball)], [(3, box)])
-        occ.synchronize()
-        volumes = [tag for dim, tag in result if dim == 3]
-        groups = _classify_planar_faces(gmsh, 3, volumes)
-        _tag_groups(gmsh, 3, volumes, groups)
-        _grade(gmsh, 3, groups["bath"], size, bath_size, grade_width)
-        return _mesh_and_write(gmsh, 3, out)
+        return _octant_of(gmsh, ball, 2 * max(b, c), out, size, bath_size, grade_width)
 
 
 def finite_cylinder_octant(out, radius: float = (2.0 / 3.0) ** (1.0 / 3.0),
@@ -349,14 +350,8 @@ def finite_cylinder_octant(out, radius: float = (2.0 / 3.0) ** (1.0 / 3.0),
     with _gmsh_model("finite-cylinder-octant", verbose) as gmsh:
         occ = gmsh.model.occ
         cyl = occ.addCylinder(0, 0, 0, 0, 0, L, radius)
-        box = occ.addBox(0, 0, 0, 2 * radius, 2 * radius, 2 * L)
-        result, _ = occ.intersect([(3, cyl)], [(3, box)])
-        occ.synchronize()
-        volumes = [tag for dim, tag in result if dim == 3]
-        groups = _classify_planar_faces(gmsh, 3, volumes)
-        _tag_groups(gmsh, 3, volumes, groups)
-        _grade(gmsh, 3, groups["bath"], size, bath_size, grade_width)
-        return _mesh_and_write(gmsh, 3, out)
+        return _octant_of(gmsh, cyl, (2 * radius, 2 * radius, 2 * L), out, size, bath_size,
+                          grade_width)
 
 
 SHAPES = {

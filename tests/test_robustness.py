@@ -245,27 +245,22 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-def test_a_run_in_a_log_reports_and_keeps_its_history(tmp_path):
-    """A run whose stderr is a file prints a progress line every EVERY_S (30 s; 0.3 s here)
-    and writes its files as it goes: SIGKILLed before its first profile output time (a
-    4000-step geometric grid), it keeps a history.csv and a summary that says how far it
-    came."""
+def _killed_when(tmp_path, args: list, ready, polls: int) -> str:
+    """Run ``gelswell ARGS`` with its stderr in a log (progress lines every 0.3 s, BEATING),
+    SIGKILL it once ``ready(log text)`` holds (polled every 0.05 s, at most ``polls``
+    times), and return the log."""
     import signal
     import subprocess
     import sys
     import time
 
     from conftest import fresh_env
-    out = tmp_path / "o"
     log = open(tmp_path / "log", "w")
-    proc = subprocess.Popen([sys.executable, "-c", BEATING, "run", "--solver", "fd",
-                             "--hours", "20", "--set", "numerics.stepping=geometric",
-                             "--set", "numerics.n_steps=4000", "--out", str(out)],
+    proc = subprocess.Popen([sys.executable, "-c", BEATING, *args],
                             stdout=subprocess.DEVNULL, stderr=log, env=fresh_env())
     try:
-        for _ in range(300):
-            if (out / "history.csv").exists() and (tmp_path / "log").read_text().count(
-                    "gelswell: fd free: t = ") >= 2:
+        for _ in range(polls):
+            if ready((tmp_path / "log").read_text()):
                 break
             time.sleep(0.05)
         proc.send_signal(signal.SIGKILL)
@@ -273,7 +268,20 @@ def test_a_run_in_a_log_reports_and_keeps_its_history(tmp_path):
     finally:
         proc.kill()
         log.close()
-    text = (tmp_path / "log").read_text()
+    return (tmp_path / "log").read_text()
+
+
+def test_a_run_in_a_log_reports_and_keeps_its_history(tmp_path):
+    """A run whose stderr is a file prints a progress line every EVERY_S (30 s; 0.3 s here)
+    and writes its files as it goes: SIGKILLed before its first profile output time (a
+    4000-step geometric grid), it keeps a history.csv and a summary that says how far it
+    came."""
+    out = tmp_path / "o"
+    text = _killed_when(tmp_path, ["run", "--solver", "fd", "--hours", "20", "--set",
+                                   "numerics.stepping=geometric", "--set",
+                                   "numerics.n_steps=4000", "--out", str(out)],
+                        lambda log: (out / "history.csv").exists()
+                        and log.count("gelswell: fd free: t = ") >= 2, 300)
     assert text.count("gelswell: fd free: t = ") >= 2 and " h of 20 h, " in text
     res = gelswell.SwellingResult.load(out)
     assert not res.complete and "in progress at t = " in res.message
@@ -404,29 +412,11 @@ def test_a_run_stuck_on_its_first_step_still_reports(tmp_path):
     step completes: the near-dry 2.24 MPa bead on the coarse octant to 0.3 h, whose first
     step (capped at 1e-2 of so short a run) has no solution, reports while Newton works on
     it, 0 steps done."""
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    from conftest import fresh_env
-    log = open(tmp_path / "log", "w")
-    proc = subprocess.Popen([sys.executable, "-c", BEATING, "run", "--preset",
-                             "membrane-2.24MPa", "--set", "geometry.shape=solid", "--set",
-                             "geometry.mesh=sphere-octant-coarse", "--hours", "0.3",
-                             "--no-fields", "--out", str(tmp_path / "o")],
-                            stdout=subprocess.DEVNULL, stderr=log, env=fresh_env())
-    try:
-        for _ in range(1200):
-            if (tmp_path / "log").read_text().count("working on the next step") >= 2:
-                break
-            time.sleep(0.05)
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        proc.kill()
-        log.close()
-    text = (tmp_path / "log").read_text()
+    text = _killed_when(tmp_path, ["run", "--preset", "membrane-2.24MPa", "--set",
+                                   "geometry.shape=solid", "--set",
+                                   "geometry.mesh=sphere-octant-coarse", "--hours", "0.3",
+                                   "--no-fields", "--out", str(tmp_path / "o")],
+                        lambda log: log.count("working on the next step") >= 2, 1200)
     assert text.count("t = 0 h of 0.3 h, 0 steps") >= 2, text
     assert "working on the next step" in text
 

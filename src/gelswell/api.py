@@ -219,9 +219,9 @@ def _import_solver(name: str):
 
 @contextlib.contextmanager
 def _unlocked_on_the_way_out(out_dir, comm):
-    """The folder's lock is given back however the run ends: the run driver does so once it
-    runs, and this covers what comes before it (a SIGTERM while the solver is set up left
-    the lock, and nothing else, behind)."""
+    """The folder's lock, taken here (outdir.prepare, outdir.lock), is given back here
+    however the run ends, after its last files (a SIGTERM while the solver was set up left
+    the lock, and nothing else, behind, when the run driver gave it back)."""
     try:
         yield
     finally:

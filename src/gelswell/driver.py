@@ -363,7 +363,6 @@ class Run:
             self.warnings.extend(self.solver.close(marched))
             if self.out_dir is not None and self.root:
                 outdir.release(self.out_dir)
-                outdir.unlock(self.out_dir)
         res = self.result(True)
         self._save(res)
         if self.root and self.out_dir is not None:

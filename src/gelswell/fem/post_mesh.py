@@ -246,6 +246,14 @@ class MeshPost:
             self.ratio_max = {"value": value, "at": at, "time_tau": tau}
         return value
 
+    @staticmethod
+    def _in_plane(I1s, Js) -> tuple:
+        """The in-plane stretches (larger, smaller) of the surface invariants
+        I1s = l_a^2 + l_b^2, Js = l_a l_b (vertex values)."""
+        disc = np.sqrt(np.maximum(I1s ** 2 / 4 - Js ** 2, 0.0))
+        return (np.sqrt(np.maximum(I1s / 2 + disc, 1e-300)),
+                np.sqrt(np.maximum(I1s / 2 - disc, 1e-300)))
+
     def face_layer_ratio(self, mu_b: float, c) -> tuple:
         """(r, position): the largest stretch ratio of the bare bath face in its local
         equilibrium with the bath value ``mu_b`` (:func:`gelswell.model.equilibrium.
@@ -257,9 +265,7 @@ class MeshPost:
         own = self.on_bath
         local = (-np.inf, None)
         if len(own):
-            disc = np.sqrt(np.maximum(I1s[own] ** 2 / 4 - Js[own] ** 2, 0.0))
-            la = np.sqrt(np.maximum(I1s[own] / 2 + disc, 1e-300))
-            lb = np.sqrt(np.maximum(I1s[own] / 2 - disc, 1e-300))
+            la, lb = self._in_plane(I1s[own], Js[own])
             r = face_normal_stretch(mu_b, la, lb, c) / lb
             r = np.where(np.isfinite(r), r, np.inf)
             k = int(np.argmax(r))
@@ -274,9 +280,7 @@ class MeshPost:
         I1s, Js, J = (self._lumped(b, f) for b, f in zip(self.b_face, self.f_lump_face))
         sig = self.surface_stress_vertices() / self.unit
         own = self.on_bath
-        disc = np.sqrt(np.maximum(I1s[own] ** 2 / 4 - Js[own] ** 2, 0.0))
-        la = np.sqrt(np.maximum(I1s[own] / 2 + disc, 1e-300))
-        lb = np.sqrt(np.maximum(I1s[own] / 2 - disc, 1e-300))
+        la, lb = self._in_plane(I1s[own], Js[own])
         lam_n = J[own] / np.maximum(Js[own], 1e-300)
         r = lam_n / lb
         best = np.argsort(-r)[:count]
